@@ -67,6 +67,7 @@ class Segment:
     half_size: tuple[float, float, float]  # box half extents along x, y, z
     mass: float
     hidden_faces: tuple[str, ...]  # faces inside the body: "+x", "-z", ...
+    covered: tuple[tuple[str, float], ...] = ()  # (face, share of it hidden by a neighbour)
 
     @property
     def volume_l(self) -> float:
@@ -131,7 +132,8 @@ def _mirror_pos(pos: tuple[float, float, float]) -> tuple[float, float, float]:
 
 
 # name, axis (left side), lower, upper (degrees).  Positive is flexion,
-# abduction, internal rotation, pronation, lateral bend or twist to the left.
+# abduction, internal rotation, pronation (from thumb-forward), lateral bend
+# or twist to the left.
 _SPINE = {
     "lumbar": (("flex", (0, 1, 0), -30, 50), ("bend", (0, 0, 1), -25, 25), ("twist", (1, 0, 0), -15, 15)),
     "thorax": (("flex", (0, 1, 0), -25, 40), ("bend", (0, 0, 1), -20, 20), ("twist", (1, 0, 0), -35, 35)),
@@ -139,7 +141,7 @@ _SPINE = {
 }
 _LIMB = {
     "shoulder": (("flex", (0, -1, 0), -60, 180), ("abd", (0, 0, -1), -30, 180), ("rot", (-1, 0, 0), -90, 90)),
-    "elbow": (("flex", (0, -1, 0), 0, 150), ("pron", (-1, 0, 0), -30, 150)),
+    "elbow": (("flex", (0, -1, 0), 0, 150), ("pron", (-1, 0, 0), -90, 90)),
     "wrist": (("flex", (0, -1, 0), -70, 80), ("dev", (0, 0, -1), -20, 30)),
     "hip": (("flex", (0, -1, 0), -20, 120), ("abd", (0, 0, -1), -30, 45), ("rot", (-1, 0, 0), -45, 45)),
     "knee": (("flex", (0, 1, 0), 0, 140),),
@@ -155,7 +157,7 @@ _GAINS = {
     "wrist": (12.0, 0.4, 20.0),
     "hip": (400.0, 25.0, 250.0),
     "knee": (150.0, 6.0, 180.0),
-    "ankle": (30.0, 0.8, 60.0),
+    "ankle": (80.0, 2.0, 100.0),
 }
 # joint -> segment it moves, parent segment
 _LIMB_CHAIN = {
@@ -201,19 +203,24 @@ def _build_segments() -> list[Segment]:
     Lp, La, Lc, Lh = (length[n] for n in ("pelvis", "abdomen", "chest", "head"))
     segs.append(Segment("pelvis", None, (0, 0, 0), (0, 0, 0), half("pelvis", Lp, TRUNK_WIDTH_M["pelvis"]), mass["pelvis"], ("+x",)))
     segs.append(Segment("abdomen", "pelvis", (Lp / 2, 0, 0), (La / 2, 0, 0), half("abdomen", La, TRUNK_WIDTH_M["abdomen"]), mass["abdomen"], ("+x", "-x")))
-    segs.append(Segment("chest", "abdomen", (La, 0, 0), (Lc / 2, 0, 0), half("chest", Lc, TRUNK_WIDTH_M["chest"]), mass["chest"], ("-x",)))
-    segs.append(Segment("head", "chest", (Lc, 0, 0), (Lh / 2, 0, 0), half("head", Lh), mass["head"], ("-x",)))
+    head_half = half("head", Lh)
+    chest_half = half("chest", Lc, TRUNK_WIDTH_M["chest"])
+    neck_share = head_half[1] * head_half[2] / (chest_half[1] * chest_half[2])
+    segs.append(Segment("chest", "abdomen", (La, 0, 0), (Lc / 2, 0, 0), chest_half, mass["chest"], ("-x",), covered=(("+x", neck_share),)))
+    segs.append(Segment("head", "chest", (Lc, 0, 0), (Lh / 2, 0, 0), head_half, mass["head"], ("-x",)))
     for side in SIDES:
         y = 1.0 if side == "l" else -1.0
         Lu, Lf, Lw = length["upper_arm"], length["forearm"], length["hand"]
         Lt, Ls, Lk = length["thigh"], length["shank"], length["foot"]
+        hx, hw, ht = half("hand", Lw, thick=HAND_THICKNESS_M)
+        hand_half = (hx, ht, hw)  # palm faces the thigh (thumb forward) at rest
         fx, fy, fz = half("foot", Lk, thick=FOOT_THICKNESS_M)
         foot_half = (fz, fy, fx)  # thin along x, long along -z (toes ventral)
         heel = 0.05
         segs += [
             Segment(f"upper_arm_{side}", "chest", (Lc - 0.03, y * SHOULDER_Y_M, 0), (-Lu / 2, 0, 0), half("upper_arm", Lu), mass["upper_arm"], ("+x", "-x")),
             Segment(f"forearm_{side}", f"upper_arm_{side}", (-Lu, 0, 0), (-Lf / 2, 0, 0), half("forearm", Lf), mass["forearm"], ("+x", "-x")),
-            Segment(f"hand_{side}", f"forearm_{side}", (-Lf, 0, 0), (-Lw / 2, 0, 0), half("hand", Lw, thick=HAND_THICKNESS_M), mass["hand"], ("+x",)),
+            Segment(f"hand_{side}", f"forearm_{side}", (-Lf, 0, 0), (-Lw / 2, 0, 0), hand_half, mass["hand"], ("+x",)),
             Segment(f"thigh_{side}", "pelvis", (-Lp / 2, y * HIP_Y_M, 0), (-Lt / 2, 0, 0), half("thigh", Lt), mass["thigh"], ("+x", "-x")),
             Segment(f"shank_{side}", f"thigh_{side}", (-Lt, 0, 0), (-Ls / 2, 0, 0), half("shank", Ls), mass["shank"], ("+x",)),
             Segment(f"foot_{side}", f"shank_{side}", (-Ls, 0, 0), (-foot_half[0], 0, heel - foot_half[2]), foot_half, mass["foot"], ()),
@@ -284,7 +291,7 @@ def build_spec(timestep: float = 0.002) -> mujoco.MjSpec:
                     damping=joint.kd,
                     armature=0.002,
                     limited=mujoco.mjtLimited.mjLIMITED_TRUE,
-                    range=[np.radians(dof.lower_deg), np.radians(dof.upper_deg)],
+                    range=[dof.lower_deg, dof.upper_deg],  # MjSpec angles are degrees
                 )
         rgba = [0.9, 0.7, 0.55, 1] if seg.name in ("head", "hand_l", "hand_r") else [0.2, 0.45, 0.8, 1]
         body.add_geom(
@@ -312,6 +319,11 @@ class BodyModel:
     def body_ids(self) -> np.ndarray:
         """MuJoCo body id of each segment, in SEGMENTS order."""
         return np.array([self.model.body(s.name).id for s in SEGMENTS], dtype=np.int64)
+
+    @cached_property
+    def geom_ids(self) -> np.ndarray:
+        """MuJoCo geom id of each segment's box, in SEGMENTS order."""
+        return np.array([self.model.geom(s.name).id for s in SEGMENTS], dtype=np.int64)
 
     def body_id(self, name: str) -> int:
         return self.model.body(name).id

@@ -1,0 +1,256 @@
+"""The basic stroke layer (paper 4.2) and PD control, as array kernels.
+
+A stroke's basic tracks and its six perturbation sequences are packed into
+one table of tracks, ``(1 + 6, ndof, max_keys)``: row 0 is the basic stroke,
+rows 1..6 the perturbations in ``PERTURBATIONS`` order.  The desired pose is
+``basic(phase) + sum_i w_i * perturbation_i(phase)``, clamped to the joint
+limits.  The kernel evaluates keys exactly as ``sim.stroke.Track.evaluate``
+does (tests hold them to 1e-12).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+from .body import DOFS, JOINTS
+
+from .stroke import PERTURBATIONS
+INTERP_CODES = {"step": 0, "linear": 1, "smooth": 2}
+STEP, LINEAR, SMOOTH = 0, 1, 2
+DOF_INDEX = {d.name: i for i, d in enumerate(DOFS)}
+
+
+@dataclass(frozen=True)
+class PackedTracks:
+    """Key tables of the basic stroke and its perturbations, in radians."""
+
+    nkeys: np.ndarray  # (T, D) int64
+    phase: np.ndarray  # (T, D, K)
+    value: np.ndarray  # (T, D, K) radians
+    tangent: np.ndarray  # (T, D, K) radians per unit phase
+    interp: np.ndarray  # (T, D, K) int64
+    cyclic: np.ndarray  # (T, D) int64
+
+
+def _tangents(phases: list[float], values: list[float], cyclic: bool) -> list[float]:
+    """Auto-clamped Catmull-Rom tangents (see sim.stroke.Track.evaluate)."""
+    n = len(phases)
+    out = []
+    for k in range(n):
+        if n == 1:
+            out.append(0.0)
+            continue
+        if cyclic:
+            tp, vp = (phases[k - 1], values[k - 1]) if k > 0 else (phases[-1] - 1.0, values[-1])
+            tn, vn = (phases[k + 1], values[k + 1]) if k < n - 1 else (phases[0] + 1.0, values[0])
+        elif k == 0:
+            out.append((values[1] - values[0]) / (phases[1] - phases[0]))
+            continue
+        elif k == n - 1:
+            out.append((values[-1] - values[-2]) / (phases[-1] - phases[-2]))
+            continue
+        else:
+            tp, vp, tn, vn = phases[k - 1], values[k - 1], phases[k + 1], values[k + 1]
+        v = values[k]
+        if (v >= vp and v >= vn) or (v <= vp and v <= vn):
+            out.append(0.0)
+        else:
+            out.append((vn - vp) / (tn - tp))
+    return out
+
+
+def pack_tracks(track_sets: list[dict]) -> PackedTracks:
+    """Pack track sets (dof name -> sim.stroke.Track) into kernel tables."""
+    max_keys = max([1] + [len(t.keys) for ts in track_sets for t in ts.values()])
+    shape = (len(track_sets), len(DOFS), max_keys)
+    packed = PackedTracks(
+        nkeys=np.zeros(shape[:2], dtype=np.int64),
+        phase=np.zeros(shape),
+        value=np.zeros(shape),
+        tangent=np.zeros(shape),
+        interp=np.zeros(shape, dtype=np.int64),
+        cyclic=np.ones(shape[:2], dtype=np.int64),
+    )
+    for t, tracks in enumerate(track_sets):
+        for name, track in tracks.items():
+            d = DOF_INDEX[name]
+            phases = [k.phase for k in track.keys]
+            values = [math.radians(k.value) for k in track.keys]
+            n = len(phases)
+            packed.nkeys[t, d] = n
+            packed.cyclic[t, d] = int(track.cyclic)
+            packed.phase[t, d, :n] = phases
+            packed.value[t, d, :n] = values
+            packed.tangent[t, d, :n] = _tangents(phases, values, track.cyclic)
+            packed.interp[t, d, :n] = [INTERP_CODES[k.interp] for k in track.keys]
+    return packed
+
+
+@numba.njit(cache=True, nogil=True)
+def eval_track(nkeys, phase, value, tangent, interp, cyclic, t, d, p):
+    """Value of track (t, d) at phase p; mirrors sim.stroke.Track.evaluate."""
+    n = nkeys[t, d]
+    if n == 0:
+        return 0.0
+    if n == 1:
+        return value[t, d, 0]
+    if cyclic[t, d]:
+        p = p - math.floor(p)
+        if p >= 1.0:  # rounding of a phase just below 0
+            p = 0.0
+        if p < phase[t, d, 0]:
+            p += 1.0
+        k = n - 1
+        for j in range(n - 1):
+            if p < phase[t, d, j + 1]:
+                k = j
+                break
+        k1 = k + 1
+        t1 = phase[t, d, k1] if k1 < n else phase[t, d, 0] + 1.0
+        if k1 == n:
+            k1 = 0
+    else:
+        if p <= phase[t, d, 0]:
+            return value[t, d, 0]
+        if p >= phase[t, d, n - 1]:
+            return value[t, d, n - 1]
+        k = 0
+        for j in range(n - 1):
+            if p < phase[t, d, j + 1]:
+                k = j
+                break
+        k1 = k + 1
+        t1 = phase[t, d, k1]
+    t0 = phase[t, d, k]
+    v0 = value[t, d, k]
+    v1 = value[t, d, k1]
+    mode = interp[t, d, k]
+    if mode == STEP:
+        return v0
+    h = t1 - t0
+    s = (p - t0) / h
+    if mode == LINEAR:
+        return v0 + s * (v1 - v0)
+    s2 = s * s
+    s3 = s2 * s
+    return (
+        (2 * s3 - 3 * s2 + 1) * v0
+        + (s3 - 2 * s2 + s) * h * tangent[t, d, k]
+        + (-2 * s3 + 3 * s2) * v1
+        + (s3 - s2) * h * tangent[t, d, k1]
+    )
+
+
+@numba.njit(cache=True, nogil=True)
+def desired_pose(nkeys, phase, value, tangent, interp, cyclic, weights, p, lower, upper, out):
+    """Blend the basic stroke with weighted perturbations at phase p."""
+    for d in range(nkeys.shape[1]):
+        q = eval_track(nkeys, phase, value, tangent, interp, cyclic, 0, d, p)
+        for t in range(1, nkeys.shape[0]):
+            w = weights[t - 1]
+            if w != 0.0:
+                q += w * eval_track(nkeys, phase, value, tangent, interp, cyclic, t, d, p)
+        out[d] = min(upper[d], max(lower[d], q))
+
+
+JOINT_HINGE = 0
+JOINT_BALL = 1
+
+
+@dataclass(frozen=True)
+class PdTables:
+    """Where each controlled joint sits in qpos/qvel, with its gains."""
+
+    kind: np.ndarray  # (J,) JOINT_HINGE or JOINT_BALL
+    qpos_adr: np.ndarray  # (J,)
+    dof_adr: np.ndarray  # (J,)
+    first_dof: np.ndarray  # (J,) index into the stroke's DOFs
+    kp: np.ndarray  # (J,)
+    max_torque: np.ndarray  # (J,)
+    axis: np.ndarray  # (D, 3) every stroke DOF's axis
+    lower: np.ndarray  # (D,) radians
+    upper: np.ndarray  # (D,) radians
+
+    @classmethod
+    def of(cls, model) -> "PdTables":
+        rows = []
+        for joint in JOINTS:
+            if joint.kind == "free":
+                continue
+            if joint.kind == "ball":
+                j = model.joint(joint.name)
+                rows.append((JOINT_BALL, j.qposadr[0], j.dofadr[0], DOF_INDEX[joint.dofs[0].name], joint.kp, joint.max_torque))
+            else:
+                for dof in joint.dofs:
+                    j = model.joint(dof.name)
+                    rows.append((JOINT_HINGE, j.qposadr[0], j.dofadr[0], DOF_INDEX[dof.name], joint.kp, joint.max_torque))
+        cols = list(zip(*rows))
+        return cls(
+            kind=np.array(cols[0], dtype=np.int64),
+            qpos_adr=np.array(cols[1], dtype=np.int64),
+            dof_adr=np.array(cols[2], dtype=np.int64),
+            first_dof=np.array(cols[3], dtype=np.int64),
+            kp=np.array(cols[4], dtype=np.float64),
+            max_torque=np.array(cols[5], dtype=np.float64),
+            axis=np.array([d.axis for d in DOFS], dtype=np.float64),
+            lower=np.radians([d.lower_deg for d in DOFS]),
+            upper=np.radians([d.upper_deg for d in DOFS]),
+        )
+
+
+@numba.njit(cache=True, nogil=True)
+def _quat_mul(a0, a1, a2, a3, b0, b1, b2, b3):
+    return (
+        a0 * b0 - a1 * b1 - a2 * b2 - a3 * b3,
+        a0 * b1 + a1 * b0 + a2 * b3 - a3 * b2,
+        a0 * b2 - a1 * b3 + a2 * b0 + a3 * b1,
+        a0 * b3 + a1 * b2 - a2 * b1 + a3 * b0,
+    )
+
+
+@numba.njit(cache=True, nogil=True)
+def ball_target(axis, angles, first):
+    """Quaternion (w, x, y, z) of three successive rotations about a ball
+    joint's DOF axes: q = q(axis0) q(axis1) q(axis2), intrinsic."""
+    w, x, y, z = 1.0, 0.0, 0.0, 0.0
+    for k in range(3):
+        half = 0.5 * angles[first + k]
+        s = math.sin(half)
+        a = axis[first + k]
+        w, x, y, z = _quat_mul(w, x, y, z, math.cos(half), s * a[0], s * a[1], s * a[2])
+    return w, x, y, z
+
+
+@numba.njit(cache=True, nogil=True)
+def pd_torques(qpos, q_des, kind, qpos_adr, dof_adr, first_dof, kp, max_torque, axis, qfrc):
+    """Proportional joint torques toward q_des, clamped, into qfrc.
+
+    The derivative half of the PD is MuJoCo joint damping, integrated
+    implicitly, which keeps stiff small joints (the wrists) stable at 2 ms.
+    """
+    for j in range(kind.shape[0]):
+        d = first_dof[j]
+        v = dof_adr[j]
+        if kind[j] == JOINT_HINGE:
+            tau = kp[j] * (q_des[d] - qpos[qpos_adr[j]])
+            qfrc[v] = min(max_torque[j], max(-max_torque[j], tau))
+            continue
+        a = qpos_adr[j]
+        tw, tx, ty, tz = ball_target(axis, q_des, d)
+        # error rotation in the child frame: conj(q) * q_target
+        ew, ex, ey, ez = _quat_mul(qpos[a], -qpos[a + 1], -qpos[a + 2], -qpos[a + 3], tw, tx, ty, tz)
+        if ew < 0.0:
+            ew, ex, ey, ez = -ew, -ex, -ey, -ez
+        sn = math.sqrt(ex * ex + ey * ey + ez * ez)
+        angle = 2.0 * math.atan2(sn, ew)
+        scale = kp[j] * angle / sn if sn > 1e-12 else 2.0 * kp[j]
+        tau_norm = scale * sn
+        if tau_norm > max_torque[j]:
+            scale *= max_torque[j] / tau_norm
+        qfrc[v] = scale * ex
+        qfrc[v + 1] = scale * ey
+        qfrc[v + 2] = scale * ez

@@ -1,0 +1,395 @@
+"""The paper's fluid (section 3.2): thin-plate drag and lift, friction, buoyancy, flow.
+
+How the equations are read (docs/fluid.md says it at length):
+
+* Every exposed box face is a thin plate.  ``u`` is the face's velocity
+  through the local fluid.  A face is front-facing when ``N . u >= 0``; a
+  back-facing one gets nothing at all.
+* Eq. 3: ``D`` is ``u`` projected on the plane of the normal ``N`` and the
+  face's long side ``F``; drag acts along ``-D``.  Lift acts in that plane
+  at right angles to ``D``, on the side that pushes the face back (``L . N
+  <= 0``), as eq. 3's ``D x U`` does up to its sign.
+* Eq. 4 gives ``acos(D . N)``, the angle from the normal; Hoerner's table is
+  indexed by the angle of attack from the plate, ``90 deg - acos(D . N)``.
+* Eq. 1: ``f = 1/2 C(alpha) rho A |u_D|^2`` with ``A`` the face area and
+  ``u_D`` the in-plane speed, the reference area and speed of Hoerner's
+  coefficients.
+* Eq. 2: friction ``eta A v_t`` opposes the face's tangential velocity
+  ``u - (u . N) N``.  ``eta`` is an effective skin-friction coefficient
+  (N s/m^3), not water's molecular viscosity, which would give nothing.
+* Eq. 5: near the swimmer the fluid moves with it,
+  ``V_F = ((r_max - r_min) sin^3(alpha) + r_min) V_S``, with ``V_S`` the
+  pelvis velocity relative to the ambient flow and ``alpha`` its angle to the
+  pelvis's long axis.  ``V_F`` is added to the ambient flow (uniform current
+  plus vortices and sources) at every face.
+* Buoyancy: each segment's ellipsoid has the box's proportions and the
+  segment's volume (the box's bounding ellipsoid scaled down to it).  The
+  submerged fraction is exact (the cap of the unit sphere under the mapped
+  water plane) or the paper's ``(1 + cos theta) / 2``.  Buoyancy acts at the
+  cap's centroid, so a floating body feels a righting moment, and every
+  hydrodynamic force on a segment is scaled by its submerged fraction.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numba
+import numpy as np
+
+from .body import CHEST, SEGMENTS, Segment
+
+DATA = Path(__file__).resolve().parent / "data"
+SEA_WATER_KG_M3 = 1025.0
+GRAVITY = 9.81
+# volume-preserving ellipsoid of a box: 4/3 pi k^3 = 8
+ELLIPSOID_SCALE = (6.0 / math.pi) ** (1.0 / 3.0)
+
+BUOYANCY_EXACT = 0
+BUOYANCY_PAPER = 1
+BUOYANCY_METHODS = {"exact": BUOYANCY_EXACT, "paper": BUOYANCY_PAPER}
+
+VORTEX = 0
+SOURCE = 1
+
+# Indices into the parameter vector the kernel reads; a running simulation's
+# fluid changes the moment these values are written.
+P_RHO, P_ETA, P_RMIN, P_RMAX, P_CX, P_CY, P_CZ, P_G, P_METHOD = range(9)
+
+
+@dataclass
+class FlowPrimitive:
+    """A Wejchert-Haumann flow primitive added to the ambient flow.
+
+    A ``vortex`` turns about a vertical axis through (x, y): tangential speed
+    strength / (2 pi r), softened inside ``core`` m.  A ``source`` pours out
+    strength m^3/s from (x, y, z) (negative: a sink).
+    """
+
+    kind: str
+    position: tuple[float, float, float]
+    strength: float
+    core: float = 0.5
+
+    def packed(self) -> list[float]:
+        kind = {"vortex": VORTEX, "source": SOURCE}.get(self.kind)
+        if kind is None:
+            raise ValueError(f"flow primitive kind must be 'vortex' or 'source', got {self.kind!r}")
+        return [kind, *self.position, self.strength, self.core]
+
+
+@dataclass
+class FluidParams:
+    """Everything about the water that a user may set."""
+
+    density: float = SEA_WATER_KG_M3  # kg/m^3
+    viscosity: float = 6.0  # effective skin friction, N s/m^3 (calibrated: 13% of passive drag)
+    r_min: float = 0.4  # eq. 5, calibrated to towed passive drag (Narita 2017)
+    r_max: float = 0.6  # eq. 5, fluid following a swimmer moving broadside
+    current: tuple[float, float, float] = (0.0, 0.0, 0.0)  # m/s
+    buoyancy: str = "exact"  # or "paper"
+    primitives: list[FlowPrimitive] = field(default_factory=list)
+
+    def packed(self) -> np.ndarray:
+        if self.buoyancy not in BUOYANCY_METHODS:
+            raise ValueError(f"buoyancy must be one of {sorted(BUOYANCY_METHODS)}, got {self.buoyancy!r}")
+        return np.array(
+            [self.density, self.viscosity, self.r_min, self.r_max, *self.current, GRAVITY, BUOYANCY_METHODS[self.buoyancy]],
+            dtype=np.float64,
+        )
+
+    def packed_primitives(self) -> np.ndarray:
+        return np.array([p.packed() for p in self.primitives], dtype=np.float64).reshape(-1, 6)
+
+
+def _load_coefficients(step_deg: float = 0.25) -> tuple[np.ndarray, np.ndarray]:
+    """Hoerner's C_L and C_D of an AR 0.2 plate on a uniform angle table.
+
+    A uniform table makes the kernel's lookup an index, not a search; the
+    stall's two rows at 42.5 degrees stay a jump.
+    """
+    rows = [r for r in csv.DictReader(line for line in (DATA / "hoerner_flatplate_AR0.2_cl_cd.csv").open() if not line.startswith("#"))]
+    alpha = np.array([float(r["alpha_deg"]) for r in rows])
+    cl = np.array([float(r["CL"]) for r in rows])
+    cd = np.array([float(r["CD"]) for r in rows])
+    grid = np.arange(0.0, 90.0 + step_deg / 2, step_deg)
+    return np.interp(grid, alpha, cl), np.interp(grid, alpha, cd)
+
+
+CL_TABLE, CD_TABLE = _load_coefficients()
+TABLE_STEP_RAD = math.radians(90.0) / (len(CL_TABLE) - 1)
+
+
+@numba.njit(cache=True, nogil=True)
+def coefficients(alpha: float, cl_tab: np.ndarray, cd_tab: np.ndarray, step: float) -> tuple[float, float]:
+    """C_L, C_D at angle of attack alpha (radians, 0..pi/2)."""
+    x = alpha / step
+    i = int(x)
+    if i >= cl_tab.shape[0] - 1:
+        return cl_tab[-1], cd_tab[-1]
+    if i < 0:
+        return cl_tab[0], cd_tab[0]
+    f = x - i
+    return cl_tab[i] + f * (cl_tab[i + 1] - cl_tab[i]), cd_tab[i] + f * (cd_tab[i + 1] - cd_tab[i])
+
+
+@numba.njit(cache=True, nogil=True)
+def plate_force(u, n, f_long, area, rho, eta, cl_tab, cd_tab, step, out):
+    """Force on one thin plate moving at u through the fluid (eqs. 1-4).
+
+    Writes the force into out (3,) and returns the angle of attack, or -1 for
+    a back-facing plate.
+    """
+    out[0] = 0.0
+    out[1] = 0.0
+    out[2] = 0.0
+    un = u[0] * n[0] + u[1] * n[1] + u[2] * n[2]
+    if un < 0.0:
+        return -1.0
+    uf = u[0] * f_long[0] + u[1] * f_long[1] + u[2] * f_long[2]
+    ud = math.sqrt(un * un + uf * uf)
+    alpha = 0.0
+    if ud > 1e-9:
+        dx = (un * n[0] + uf * f_long[0]) / ud
+        dy = (un * n[1] + uf * f_long[1]) / ud
+        dz = (un * n[2] + uf * f_long[2]) / ud
+        cos_dn = min(1.0, un / ud)
+        alpha = 0.5 * math.pi - math.acos(cos_dn)
+        cl, cd = coefficients(alpha, cl_tab, cd_tab, step)
+        q = 0.5 * rho * area * ud * ud
+        # lift: in the (N, F) plane, normal to D, pushing the face back
+        lx = n[0] - cos_dn * dx
+        ly = n[1] - cos_dn * dy
+        lz = n[2] - cos_dn * dz
+        ln = math.sqrt(lx * lx + ly * ly + lz * lz)
+        if ln > 1e-12:
+            lx, ly, lz = -lx / ln, -ly / ln, -lz / ln
+        else:
+            lx = ly = lz = 0.0
+        out[0] = q * (cl * lx - cd * dx)
+        out[1] = q * (cl * ly - cd * dy)
+        out[2] = q * (cl * lz - cd * dz)
+    # friction opposes the tangential velocity (eq. 2)
+    out[0] -= eta * area * (u[0] - un * n[0])
+    out[1] -= eta * area * (u[1] - un * n[1])
+    out[2] -= eta * area * (u[2] - un * n[2])
+    return alpha
+
+
+@numba.njit(cache=True, nogil=True)
+def submerged_cap(h: float, method: int) -> tuple[float, float]:
+    """Submerged fraction of the unit ball below the plane u = h along the
+    plane's normal, and the centroid of that part along the normal."""
+    h = min(1.0, max(-1.0, h))
+    volume = h - h * h * h / 3.0 + 2.0 / 3.0  # over pi
+    centroid = 0.0
+    if volume > 1e-12:
+        centroid = -0.25 * (1.0 - h * h) ** 2 / volume
+    if method == BUOYANCY_PAPER:
+        return 0.5 * (1.0 + h), centroid
+    return 0.75 * volume, centroid
+
+
+@numba.njit(cache=True, nogil=True)
+def ellipsoid_buoyancy(center, rot, semi, method, cob_out):
+    """Submerged fraction of an ellipsoid (world centre, 3x3 rotation, semi
+    axes) under z = 0, writing the centre of buoyancy into cob_out."""
+    if method == BUOYANCY_PAPER:
+        # the paper: where the surface cuts the most vertical principal axis
+        j = 0
+        best = -1.0
+        for k in range(3):
+            if abs(rot[2, k]) > best:
+                best = abs(rot[2, k])
+                j = k
+        h = -center[2] / (semi[j] * abs(rot[2, j]))
+    else:
+        gx = rot[2, 0] * semi[0]
+        gy = rot[2, 1] * semi[1]
+        gz = rot[2, 2] * semi[2]
+        h = -center[2] / math.sqrt(gx * gx + gy * gy + gz * gz)
+    frac, c = submerged_cap(h, method)
+    # centroid along the plane normal in the unit sphere, mapped back
+    gx = rot[2, 0] * semi[0]
+    gy = rot[2, 1] * semi[1]
+    gz = rot[2, 2] * semi[2]
+    gn = math.sqrt(gx * gx + gy * gy + gz * gz)
+    y0, y1, y2 = c * gx / gn, c * gy / gn, c * gz / gn
+    for r in range(3):
+        cob_out[r] = center[r] + rot[r, 0] * semi[0] * y0 + rot[r, 1] * semi[1] * y1 + rot[r, 2] * semi[2] * y2
+    return frac
+
+
+@numba.njit(cache=True, nogil=True)
+def ambient_flow(p, params, prims, out):
+    """Current plus vortices and sources at world point p."""
+    out[0] = params[P_CX]
+    out[1] = params[P_CY]
+    out[2] = params[P_CZ]
+    for i in range(prims.shape[0]):
+        kind = int(prims[i, 0])
+        dx = p[0] - prims[i, 1]
+        dy = p[1] - prims[i, 2]
+        dz = p[2] - prims[i, 3]
+        s = prims[i, 4]
+        core2 = prims[i, 5] * prims[i, 5]
+        if kind == VORTEX:
+            k = s / (2.0 * math.pi * (dx * dx + dy * dy + core2))
+            out[0] -= k * dy
+            out[1] += k * dx
+        else:
+            r2 = dx * dx + dy * dy + dz * dz + core2
+            k = s / (4.0 * math.pi * r2 * math.sqrt(r2))
+            out[0] += k * dx
+            out[1] += k * dy
+            out[2] += k * dz
+
+
+@numba.njit(cache=True, nogil=True)
+def _point_velocity(cvel, b, root_com, p, out):
+    """World velocity of point p on body b (cvel is about the root's subtree com)."""
+    wx, wy, wz = cvel[b, 0], cvel[b, 1], cvel[b, 2]
+    rx, ry, rz = p[0] - root_com[0], p[1] - root_com[1], p[2] - root_com[2]
+    out[0] = cvel[b, 3] + wy * rz - wz * ry
+    out[1] = cvel[b, 4] + wz * rx - wx * rz
+    out[2] = cvel[b, 5] + wx * ry - wy * rx
+
+
+@numba.njit(cache=True, nogil=True)
+def fluid_forces(
+    xpos, xmat, xipos, cvel, subtree_com, seg_body,
+    face_seg, face_c, face_n, face_f, face_area,
+    ell_c, ell_s, seg_volume,
+    cl_tab, cd_tab, tab_step, params, prims,
+    xfrc, sub_frac,
+):  # fmt: skip
+    """Fluid and buoyancy forces on every segment of one swimmer.
+
+    Overwrites xfrc (MuJoCo's xfrc_applied: force, torque at each body's
+    centre of mass) and sub_frac (submerged fraction per segment).
+    """
+    rho = params[P_RHO]
+    eta = params[P_ETA]
+    method = int(params[P_METHOD])
+    root = seg_body[0]
+    root_com = subtree_com[root]
+    rot = np.empty((3, 3))
+    p = np.empty(3)
+    v = np.empty(3)
+    amb = np.empty(3)
+    n = np.empty(3)
+    fl = np.empty(3)
+    u = np.empty(3)
+    f = np.empty(3)
+    cob = np.empty(3)
+    xfrc[:, :] = 0.0
+
+    # eq. 5: the fluid near the swimmer follows the pelvis
+    _point_velocity(cvel, root, root_com, xpos[root], v)
+    ambient_flow(xpos[root], params, prims, amb)
+    vs0, vs1, vs2 = v[0] - amb[0], v[1] - amb[1], v[2] - amb[2]
+    vs = math.sqrt(vs0 * vs0 + vs1 * vs1 + vs2 * vs2)
+    ratio = params[P_RMIN]
+    if vs > 1e-9:
+        ax, ay, az = xmat[root, 0], xmat[root, 3], xmat[root, 6]  # pelvis long axis
+        along = (vs0 * ax + vs1 * ay + vs2 * az) / vs
+        sin_a = math.sqrt(max(0.0, 1.0 - along * along))
+        ratio = (params[P_RMAX] - params[P_RMIN]) * sin_a**3 + params[P_RMIN]
+    follow0, follow1, follow2 = ratio * vs0, ratio * vs1, ratio * vs2
+
+    for s in range(seg_body.shape[0]):
+        b = seg_body[s]
+        for r in range(3):
+            for c in range(3):
+                rot[r, c] = xmat[b, 3 * r + c]
+        for r in range(3):
+            p[r] = xpos[b, r] + rot[r, 0] * ell_c[s, 0] + rot[r, 1] * ell_c[s, 1] + rot[r, 2] * ell_c[s, 2]
+        frac = ellipsoid_buoyancy(p, rot, ell_s[s], method, cob)
+        sub_frac[s] = frac
+        if frac <= 0.0:
+            continue
+        lift = rho * params[P_G] * seg_volume[s] * frac
+        xfrc[b, 2] += lift
+        xfrc[b, 3] += (cob[1] - xipos[b, 1]) * lift
+        xfrc[b, 4] -= (cob[0] - xipos[b, 0]) * lift
+
+    for i in range(face_seg.shape[0]):
+        s = face_seg[i]
+        frac = sub_frac[s]
+        if frac <= 0.0:
+            continue
+        b = seg_body[s]
+        for r in range(3):
+            p[r] = xpos[b, r] + xmat[b, 3 * r] * face_c[i, 0] + xmat[b, 3 * r + 1] * face_c[i, 1] + xmat[b, 3 * r + 2] * face_c[i, 2]
+            n[r] = xmat[b, 3 * r] * face_n[i, 0] + xmat[b, 3 * r + 1] * face_n[i, 1] + xmat[b, 3 * r + 2] * face_n[i, 2]
+            fl[r] = xmat[b, 3 * r] * face_f[i, 0] + xmat[b, 3 * r + 1] * face_f[i, 1] + xmat[b, 3 * r + 2] * face_f[i, 2]
+        _point_velocity(cvel, b, root_com, p, v)
+        ambient_flow(p, params, prims, amb)
+        u[0] = v[0] - amb[0] - follow0
+        u[1] = v[1] - amb[1] - follow1
+        u[2] = v[2] - amb[2] - follow2
+        if plate_force(u, n, fl, face_area[i] * frac, rho, eta, cl_tab, cd_tab, tab_step, f) < 0.0:
+            continue
+        rx, ry, rz = p[0] - xipos[b, 0], p[1] - xipos[b, 1], p[2] - xipos[b, 2]
+        xfrc[b, 0] += f[0]
+        xfrc[b, 1] += f[1]
+        xfrc[b, 2] += f[2]
+        xfrc[b, 3] += ry * f[2] - rz * f[1]
+        xfrc[b, 4] += rz * f[0] - rx * f[2]
+        xfrc[b, 5] += rx * f[1] - ry * f[0]
+
+
+@dataclass(frozen=True)
+class FluidGeometry:
+    """The swimmer as the fluid sees it: plates and ellipsoids per segment."""
+
+    face_seg: np.ndarray  # (F,) segment index of each exposed face
+    face_center: np.ndarray  # (F, 3) in the segment frame
+    face_normal: np.ndarray  # (F, 3) outward, segment frame
+    face_long: np.ndarray  # (F, 3) the face's long side, segment frame
+    face_area: np.ndarray  # (F,) m^2
+    ellipsoid_center: np.ndarray  # (S, 3) segment frame
+    ellipsoid_semi: np.ndarray  # (S, 3) m
+    volume: np.ndarray  # (S,) m^3, lung air included
+
+    @classmethod
+    def of(cls, segments: tuple[Segment, ...] = SEGMENTS, torso_boost_l: float = 3.0) -> "FluidGeometry":
+        faces: list[tuple] = []
+        centers, semis, volumes = [], [], []
+        for s_index, seg in enumerate(segments):
+            half = np.array(seg.half_size)
+            for axis in range(3):
+                for sign, label in ((1.0, "+"), (-1.0, "-")):
+                    if f"{label}{'xyz'[axis]}" in seg.hidden_faces:
+                        continue
+                    normal = np.zeros(3)
+                    normal[axis] = sign
+                    center = np.array(seg.box_center, dtype=float) + normal * half[axis]
+                    others = [a for a in range(3) if a != axis]
+                    long_axis = max(others, key=lambda a: half[a])
+                    long = np.zeros(3)
+                    long[long_axis] = 1.0
+                    area = 4.0 * half[others[0]] * half[others[1]] * (1.0 - dict(seg.covered).get(f"{label}{'xyz'[axis]}", 0.0))
+                    faces.append((s_index, center, normal, long, area))
+            volume = seg.volume_l / 1000.0
+            scale = ELLIPSOID_SCALE
+            if seg.name == CHEST:
+                boosted = volume + torso_boost_l / 1000.0
+                scale *= (boosted / volume) ** (1.0 / 3.0)
+                volume = boosted
+            centers.append(seg.box_center)
+            semis.append(half * scale)
+            volumes.append(volume)
+        return cls(
+            face_seg=np.array([f[0] for f in faces], dtype=np.int64),
+            face_center=np.array([f[1] for f in faces]),
+            face_normal=np.array([f[2] for f in faces]),
+            face_long=np.array([f[3] for f in faces]),
+            face_area=np.array([f[4] for f in faces]),
+            ellipsoid_center=np.array(centers, dtype=float),
+            ellipsoid_semi=np.array(semis),
+            volume=np.array(volumes),
+        )

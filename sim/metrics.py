@@ -1,0 +1,59 @@
+"""What a run measured, computed from its record: speed, depth, orientation per cycle."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .body import HEAD, SEGMENT_NAMES
+from .simulation import Record
+
+HEAD_SEGMENT = SEGMENT_NAMES.index(HEAD)
+
+
+def orientation_deg(root_mat: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Heading, pitch and roll (degrees) of the pelvis frames (N, 9).
+
+    Heading is counter-clockwise seen from above (a left turn increases it),
+    pitch is positive head up, roll positive toward the swimmer's left, i.e.
+    the ZYX (yaw, pitch, roll) angles of the frame whose x is the head
+    direction and y the swimmer's left.  Heading is unwrapped.
+    """
+    r = root_mat.reshape(-1, 3, 3)
+    heading = np.unwrap(np.arctan2(r[:, 1, 0], r[:, 0, 0]))
+    pitch = np.arcsin(np.clip(r[:, 2, 0], -1.0, 1.0))
+    roll = np.unwrap(np.arctan2(-r[:, 2, 1], r[:, 2, 2]))
+    return np.degrees(heading), np.degrees(pitch), np.degrees(roll)
+
+
+def cycle_starts(record: Record, period_s: float) -> np.ndarray:
+    """Sample index at the start of each stroke cycle (time 0 included)."""
+    n_cycles = int(math.floor(record.time[-1] / period_s + 1e-9)) if len(record.time) else 0
+    starts = [0] + [int(np.searchsorted(record.time, c * period_s)) for c in range(1, n_cycles + 1)]
+    return np.array([s for s in starts if s < len(record.time)], dtype=np.int64)
+
+
+def run_metrics(record: Record, period_s: float, wall_seconds: float, diverged: bool) -> dict:
+    """The metrics `swimbench simulate` prints."""
+    sim_seconds = float(record.time[-1]) if len(record.time) else 0.0
+    pelvis = record.qpos[:, 0:3]
+    start = np.array([0.0, 0.0]) if not len(pelvis) else pelvis[0, :2]
+    distance = float(np.linalg.norm(pelvis[-1, :2] - start)) if len(pelvis) else 0.0
+    heading, pitch, roll = orientation_deg(record.root_mat)
+    starts = cycle_starts(record, period_s)
+    return {
+        "sim_seconds": sim_seconds,
+        "wall_seconds": wall_seconds,
+        "realtime_factor": sim_seconds / wall_seconds if wall_seconds > 0 else float("inf"),
+        "distance_m": distance,
+        "mean_speed_mps": distance / sim_seconds if sim_seconds > 0 else 0.0,
+        "mean_depth_m": float(np.mean(-pelvis[:, 2])) if len(pelvis) else 0.0,
+        "head_above_water_fraction": float(np.mean(record.segment_pos[:, HEAD_SEGMENT, 2] > 0.0)) if len(pelvis) else 0.0,
+        "stroke_period_s": period_s,
+        "cycles": int(math.floor(sim_seconds / period_s + 1e-9)),
+        "heading_deg": [round(float(v), 3) for v in heading[starts]],
+        "pitch_deg": [round(float(v), 3) for v in pitch[starts]],
+        "roll_deg": [round(float(v), 3) for v in roll[starts]],
+        "diverged": diverged,
+    }

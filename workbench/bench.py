@@ -1,0 +1,81 @@
+"""`swimbench bench`: what the closed loop costs against bare MuJoCo on the same motion."""
+
+from __future__ import annotations
+
+import ctypes
+import os
+import time
+
+import mujoco
+import numba
+import numpy as np
+
+from sim.simulation import Simulation
+from sim.stroke import load_stroke, resolve_stroke
+
+_LIB = ctypes.CDLL(os.path.join(os.path.dirname(mujoco.__file__), f"libmujoco.so.{mujoco.__version__}"))
+_mj_step = _LIB.mj_step
+_mj_step.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
+_mj_step.restype = None
+
+
+@numba.njit(nogil=True)
+def _replay(mptr, dptr, qfrc_seq, xfrc_seq, qfrc, xfrc):
+    """Bare mj_step driven by recorded applied forces: the same motion, none of our code."""
+    for k in range(qfrc_seq.shape[0]):
+        qfrc[:] = qfrc_seq[k]
+        xfrc[:, :] = xfrc_seq[k]
+        _mj_step(mptr, dptr)
+
+
+def _best_of(repeats: int, run) -> float:
+    best = float("inf")
+    for _ in range(repeats):
+        t = time.perf_counter()
+        run()
+        best = min(best, time.perf_counter() - t)
+    return best
+
+
+def bench(stroke: str = "breaststroke", seconds: float = 4.0, repeats: int = 3) -> dict:
+    """Full closed-loop step, bare step on the recorded motion, their ratio."""
+    sim = Simulation(load_stroke(resolve_stroke(stroke)))
+    nsteps = int(round(seconds / sim.timestep))
+    sim.advance(10)  # compile
+    sim.reset()
+
+    # Record the applied forces of every step once, then time both loops.
+    start_qpos, start_qvel = sim.data.qpos.copy(), sim.data.qvel.copy()
+    qfrc_seq = np.zeros((nsteps, sim.model.nv))
+    xfrc_seq = np.zeros((nsteps, sim.model.nbody, 6))
+    for k in range(nsteps):
+        sim.advance(1)
+        qfrc_seq[k] = sim.data.qfrc_applied
+        xfrc_seq[k] = sim.data.xfrc_applied
+
+    def full():
+        sim.reset()
+        sim.advance(nsteps)
+
+    full_s = _best_of(repeats, full)
+    bare_data = mujoco.MjData(sim.model)
+
+    def bare():
+        mujoco.mj_resetData(sim.model, bare_data)
+        bare_data.qpos[:] = start_qpos
+        bare_data.qvel[:] = start_qvel
+        _replay(sim.model._address, bare_data._address, qfrc_seq, xfrc_seq, bare_data.qfrc_applied, bare_data.xfrc_applied)
+
+    bare()  # compile
+    drift = float(np.max(np.abs(bare_data.qpos - sim.data.qpos)))
+    bare_s = _best_of(repeats, bare)
+    return {
+        "stroke": stroke,
+        "steps": nsteps,
+        "timestep_s": sim.timestep,
+        "bare_step_us": bare_s / nsteps * 1e6,
+        "full_step_us": full_s / nsteps * 1e6,
+        "overhead_ratio": full_s / bare_s,
+        "realtime_factor": nsteps * sim.timestep / full_s,
+        "replay_max_qpos_difference": drift,
+    }

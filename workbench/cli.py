@@ -1,0 +1,178 @@
+"""The `swimbench` command line.  Names and JSON keys here are a contract."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+
+from sim.errors import SwimbenchError
+
+
+class _Parser(argparse.ArgumentParser):
+    """Bad usage is one line on stderr, never a usage dump or a traceback."""
+
+    def error(self, message: str):  # noqa: D401 - argparse's name
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def _number(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"expected a finite number, got {text!r}")
+    return value
+
+
+def _positive(text: str) -> float:
+    value = _number(text)
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
+    return value
+
+
+def _non_negative(text: str) -> float:
+    value = _number(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected zero or more, got {text!r}")
+    return value
+
+
+def _vector(text: str) -> tuple[float, float, float]:
+    parts = text.split(",")
+    if len(parts) != 3:
+        raise argparse.ArgumentTypeError(f"expected X,Y,Z (three numbers separated by commas), got {text!r}")
+    return tuple(_number(p) for p in parts)  # type: ignore[return-value]
+
+
+def _number_list(text: str) -> list[float]:
+    return [_positive(p) for p in text.split(",")]
+
+
+def _add_fluid_options(p: argparse.ArgumentParser, with_flow: bool = True) -> None:
+    p.add_argument("--fluid-density", type=_positive, metavar="RHO", help="kg/m^3 (default 1025, sea water)")
+    p.add_argument("--torso-boost", type=_non_negative, metavar="L", default=3.0, help="lung air added to the chest, 0..3 L (default 3)")
+    if with_flow:
+        p.add_argument("--viscosity", type=_non_negative, metavar="MU", help="effective skin friction, N s/m^3")
+        p.add_argument("--current", type=_vector, metavar="X,Y,Z", help="uniform current, m/s")
+        p.add_argument("--r-min", type=_non_negative, help="eq. 5 ratio, streamlined")
+        p.add_argument("--r-max", type=_non_negative, help="eq. 5 ratio, broadside")
+
+
+def _fluid(args):
+    from sim.fluid import FluidParams
+
+    fluid = FluidParams()
+    for option, attr in (("fluid_density", "density"), ("viscosity", "viscosity"), ("current", "current"), ("r_min", "r_min"), ("r_max", "r_max")):
+        value = getattr(args, option, None)
+        if value is not None:
+            setattr(fluid, attr, value)
+    return fluid
+
+
+def _write_json(result: dict, target: str | None) -> None:
+    text = json.dumps(result, indent=2)
+    if target in (None, "-"):
+        print(text)
+        return
+    try:
+        with open(target, "w") as f:
+            f.write(text + "\n")
+    except OSError as e:
+        raise SwimbenchError(f"{target}: cannot write the JSON: {e.strerror}") from None
+
+
+def cmd_model(args) -> dict:
+    from sim.model_facts import model_facts
+
+    return model_facts(fluid_density=args.fluid_density or 1025.0, torso_boost_l=args.torso_boost)
+
+
+def cmd_simulate(args) -> dict:
+    from sim.metrics import run_metrics
+    from sim.simulation import Simulation
+    from sim.stroke import load_stroke, resolve_stroke
+
+    stroke = load_stroke(resolve_stroke(args.stroke))
+    sim = Simulation(stroke, fluid=_fluid(args), torso_boost_l=args.torso_boost)
+    start = time.perf_counter()
+    record = sim.run(args.seconds)
+    wall = time.perf_counter() - start
+    if args.record:
+        record.save(args.record)
+    result = run_metrics(record, stroke.period_s, wall, sim.divergence is not None)
+    if sim.divergence is not None:
+        result["divergence"] = sim.divergence.message()
+        print(f"swimbench simulate: {sim.divergence.message()}", file=sys.stderr)
+    return result
+
+
+def cmd_drag(args) -> dict:
+    from sim.towing import towed_drag
+
+    speeds = args.speeds
+    drag = towed_drag(speeds, fluid=_fluid(args), torso_boost_l=args.torso_boost)
+    return {"speeds_mps": speeds, "drag_n": drag, "narita_2017_n": [23.5 * v * v for v in speeds]}
+
+
+def cmd_bench(args) -> dict:
+    from workbench.bench import bench
+
+    return bench(args.stroke, seconds=args.seconds)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="swimbench", description="Design, simulate and tune swim strokes (Yang, Laszlo and Singh 2004).")
+    sub = parser.add_subparsers(dest="command", parser_class=_Parser, metavar="COMMAND")
+
+    p = sub.add_parser("model", help="facts of the swimmer model")
+    _add_fluid_options(p, with_flow=False)
+    p.add_argument("--json", metavar="PATH", default="-")
+    p.set_defaults(run=cmd_model)
+
+    p = sub.add_parser("simulate", help="swim a stroke and print its metrics")
+    p.add_argument("stroke", metavar="STROKE", help="a stroke file or a shipped stroke's name")
+    p.add_argument("--seconds", type=_positive, default=20.0)
+    _add_fluid_options(p)
+    p.add_argument("--json", metavar="PATH", default="-")
+    p.add_argument("--record", metavar="PATH", help="save the time series (.npz)")
+    p.set_defaults(run=cmd_simulate)
+
+    p = sub.add_parser("drag", help="passive drag of the swimmer towed in a streamlined glide")
+    p.add_argument("--speeds", type=_number_list, default=[0.9, 1.2, 1.5], metavar="V1,V2,...")
+    _add_fluid_options(p)
+    p.add_argument("--json", metavar="PATH", default="-")
+    p.set_defaults(run=cmd_drag)
+
+    p = sub.add_parser("bench", help="time the closed loop against a bare MuJoCo step")
+    p.add_argument("--stroke", default="breaststroke")
+    p.add_argument("--seconds", type=_positive, default=4.0)
+    p.add_argument("--json", metavar="PATH", default="-")
+    p.set_defaults(run=cmd_bench)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.command is None:
+        parser.print_help()
+        return 0
+    try:
+        result = args.run(args)
+        _write_json(result, args.json)
+    except SwimbenchError as e:
+        print(f"swimbench {args.command}: {e}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"swimbench {args.command}: interrupted", file=sys.stderr)
+        return 130
+    return 1 if result.get("diverged") else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
