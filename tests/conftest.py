@@ -1,0 +1,25 @@
+"""Shared fixtures: a run of each shipped stroke is simulated once per session."""
+
+import functools
+
+import pytest
+
+from sim.metrics import run_metrics
+from sim.simulation import Simulation
+from sim.stroke import load_stroke, resolve_stroke
+
+
+@functools.lru_cache(maxsize=None)
+def swim(stroke: str, seconds: float = 20.0) -> dict:
+    """Metrics of a shipped stroke swum from rest in the default fluid."""
+    s = load_stroke(resolve_stroke(stroke))
+    sim = Simulation(s)
+    record = sim.run(seconds)
+    metrics = run_metrics(record, s.period_s, 1.0, sim.divergence is not None)
+    metrics["record"] = record
+    return metrics
+
+
+@pytest.fixture
+def swum():
+    return swim

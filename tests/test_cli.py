@@ -1,0 +1,68 @@
+"""The command line: its JSON contract and one-line messages for bad input."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from workbench.cli import main
+
+
+def run(*args):
+    return subprocess.run([sys.executable, "-m", "workbench.cli", *args], capture_output=True, text=True, timeout=300)
+
+
+def test_model_prints_the_swimmer(capsys):
+    assert main(["model", "--json", "-"]) == 0
+    facts = json.loads(capsys.readouterr().out)
+    assert facts["segments"] == 16 and facts["joints"] == 16 and facts["dof"] == 39
+    for key in ("mass_kg", "volume_l", "density_g_per_ml", "buoyancy_kg"):
+        assert key in facts
+
+
+def test_simulate_writes_its_metrics(tmp_path, capsys):
+    out = tmp_path / "m.json"
+    rec = tmp_path / "r.npz"
+    assert main(["simulate", "breaststroke", "--seconds", "2", "--current", "0,0.1,0", "--json", str(out), "--record", str(rec)]) == 0
+    metrics = json.loads(out.read_text())
+    for key in ("sim_seconds", "wall_seconds", "realtime_factor", "distance_m", "mean_speed_mps", "mean_depth_m",
+                "head_above_water_fraction", "stroke_period_s", "cycles", "heading_deg", "pitch_deg", "roll_deg", "diverged"):
+        assert key in metrics
+    assert metrics["sim_seconds"] == pytest.approx(2.0)
+    assert rec.exists()
+
+
+@pytest.mark.parametrize(
+    "args, words",
+    [
+        (["simulate", "no_such_stroke"], ["no_such_stroke", "breaststroke"]),
+        (["simulate", "missing/file.stroke.json"], ["missing/file.stroke.json"]),
+        (["simulate", "breaststroke", "--seconds", "-1"], ["--seconds", "positive"]),
+        (["simulate", "breaststroke", "--current", "1,2"], ["--current", "X,Y,Z"]),
+        (["simulate", "breaststroke", "--current", "a,b,c"], ["--current", "number"]),
+        (["simulate", "breaststroke", "--torso-boost", "5"], ["torso boost", "0 and 3"]),
+        (["model", "--fluid-density", "-3"], ["--fluid-density", "positive"]),
+        (["simulate", "breaststroke", "--bogus"], ["--bogus"]),
+    ],
+)
+def test_bad_input_gets_one_line(args, words):
+    result = run(*args)
+    assert result.returncode != 0
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1, result.stderr
+    assert "Traceback" not in result.stderr
+    for word in words:
+        assert word in lines[0]
+
+
+def test_malformed_and_unknown_field_files(tmp_path):
+    bad = tmp_path / "bad.stroke.json"
+    bad.write_text("{ not json")
+    result = run("simulate", str(bad))
+    assert result.returncode != 0 and "bad.stroke.json" in result.stderr and len(result.stderr.strip().splitlines()) == 1
+    stroke = json.loads((__import__("sim.stroke", fromlist=["x"]).resolve_stroke("breaststroke")).read_text())
+    stroke["colour"] = "red"
+    bad.write_text(json.dumps(stroke))
+    result = run("simulate", str(bad))
+    assert result.returncode != 0 and "colour" in result.stderr and len(result.stderr.strip().splitlines()) == 1

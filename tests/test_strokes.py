@@ -1,0 +1,46 @@
+"""Every shipped stroke: loads, matches the schema, swims 20 s without diverging, deterministically."""
+
+import json
+
+import jsonschema
+import numpy as np
+import pytest
+
+from sim.simulation import Simulation
+from sim.stroke import SCHEMA_PATH, load_stroke, resolve_stroke, shipped_strokes
+
+STROKES = shipped_strokes()
+
+
+def test_the_three_strokes_ship():
+    assert set(STROKES) >= {"breaststroke", "front_crawl", "treading_water"}
+
+
+@pytest.mark.parametrize("name", STROKES)
+def test_matches_schema(name):
+    schema = json.loads(SCHEMA_PATH.read_text())
+    jsonschema.validate(json.loads(resolve_stroke(name).read_text()), schema)
+
+
+@pytest.mark.parametrize("name", STROKES)
+def test_swims_20_s_without_divergence(name, swum):
+    metrics = swum(name)
+    assert not metrics["diverged"]
+    assert metrics["cycles"] >= 10
+    assert np.all(np.isfinite(metrics["record"].qpos))
+
+
+@pytest.mark.parametrize("name", STROKES)
+def test_same_result_twice(name):
+    runs = []
+    for _ in range(2):
+        sim = Simulation(load_stroke(resolve_stroke(name)))
+        runs.append(sim.run(3.0).qpos)
+    np.testing.assert_array_equal(runs[0], runs[1])
+
+
+@pytest.mark.parametrize("name", ["breaststroke", "front_crawl"])
+def test_periods_are_like_real_ones(name):
+    period = load_stroke(resolve_stroke(name)).period_s
+    low, high = {"breaststroke": (1.2, 2.0), "front_crawl": (1.0, 1.6)}[name]
+    assert low <= period <= high
