@@ -184,7 +184,7 @@ def submerged_cap(h: float, method: int) -> tuple[float, float]:
     """Submerged fraction of the unit ball below the plane u = h along the
     plane's normal, and the centroid of that part along the normal."""
     h = min(1.0, max(-1.0, h))
-    volume = h - h * h * h / 3.0 + 2.0 / 3.0  # over pi
+    volume = (1.0 + h) * (1.0 + h) * (2.0 - h) / 3.0  # over pi; exactly 0 when dry
     centroid = 0.0
     if volume > 1e-12:
         centroid = -0.25 * (1.0 - h * h) ** 2 / volume

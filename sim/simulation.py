@@ -35,7 +35,8 @@ MAX_ANGULAR_SPEED = 300.0  # rad/s
 OK = -1
 
 
-@numba.njit(cache=True, nogil=True)
+# Not cached: numba cannot cache a function that calls ctypes pointers.
+@numba.njit(nogil=True)
 def _advance(
     mptr, dptr, nsteps, dt, t0, period, weights, tow_speed,
     qpos, qvel, qfrc, xfrc, xpos, xmat, xipos, cvel, subtree_com, geom_xpos,
