@@ -90,7 +90,7 @@ def pack_tracks(track_sets: list[dict]) -> PackedTracks:
     return packed
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, inline="always")
 def eval_track(nkeys, phase, value, tangent, interp, cyclic, t, d, p):
     """Value of track (t, d) at phase p; mirrors sim.stroke.Track.evaluate."""
     n = nkeys[t, d]
@@ -202,7 +202,7 @@ class PdTables:
         )
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, inline="always")
 def _quat_mul(a0, a1, a2, a3, b0, b1, b2, b3):
     return (
         a0 * b0 - a1 * b1 - a2 * b2 - a3 * b3,

@@ -123,7 +123,7 @@ CL_TABLE, CD_TABLE = _load_coefficients()
 TABLE_STEP_RAD = math.radians(90.0) / (len(CL_TABLE) - 1)
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, inline="always")
 def coefficients(alpha: float, cl_tab: np.ndarray, cd_tab: np.ndarray, step: float) -> tuple[float, float]:
     """C_L, C_D at angle of attack alpha (radians, 0..pi/2)."""
     x = alpha / step
@@ -136,46 +136,38 @@ def coefficients(alpha: float, cl_tab: np.ndarray, cd_tab: np.ndarray, step: flo
     return cl_tab[i] + f * (cl_tab[i + 1] - cl_tab[i]), cd_tab[i] + f * (cd_tab[i + 1] - cd_tab[i])
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, inline="always")
 def plate_force(u, n, f_long, area, rho, eta, cl_tab, cd_tab, step, out):
     """Force on one thin plate moving at u through the fluid (eqs. 1-4).
 
     Writes the force into out (3,) and returns the angle of attack, or -1 for
-    a back-facing plate.
+    a back-facing plate.  With u_D = un N + uf F, D = u_D / |u_D| and the lift
+    direction L = -sign(uf) (uf N - un F) / |u_D| (unit, normal to D, L . N <= 0),
+    so drag plus lift is 1/2 rho A |u_D| (-C_D u_D - C_L sign(uf) (uf N - un F)).
     """
-    out[0] = 0.0
-    out[1] = 0.0
-    out[2] = 0.0
     un = u[0] * n[0] + u[1] * n[1] + u[2] * n[2]
     if un < 0.0:
+        out[0] = out[1] = out[2] = 0.0
         return -1.0
     uf = u[0] * f_long[0] + u[1] * f_long[1] + u[2] * f_long[2]
     ud = math.sqrt(un * un + uf * uf)
-    alpha = 0.0
-    if ud > 1e-9:
-        dx = (un * n[0] + uf * f_long[0]) / ud
-        dy = (un * n[1] + uf * f_long[1]) / ud
-        dz = (un * n[2] + uf * f_long[2]) / ud
-        cos_dn = min(1.0, un / ud)
-        alpha = 0.5 * math.pi - math.acos(cos_dn)
-        cl, cd = coefficients(alpha, cl_tab, cd_tab, step)
-        q = 0.5 * rho * area * ud * ud
-        # lift: in the (N, F) plane, normal to D, pushing the face back
-        lx = n[0] - cos_dn * dx
-        ly = n[1] - cos_dn * dy
-        lz = n[2] - cos_dn * dz
-        ln = math.sqrt(lx * lx + ly * ly + lz * lz)
-        if ln > 1e-12:
-            lx, ly, lz = -lx / ln, -ly / ln, -lz / ln
-        else:
-            lx = ly = lz = 0.0
-        out[0] = q * (cl * lx - cd * dx)
-        out[1] = q * (cl * ly - cd * dy)
-        out[2] = q * (cl * lz - cd * dz)
     # friction opposes the tangential velocity (eq. 2)
-    out[0] -= eta * area * (u[0] - un * n[0])
-    out[1] -= eta * area * (u[1] - un * n[1])
-    out[2] -= eta * area * (u[2] - un * n[2])
+    k = -eta * area
+    out[0] = k * (u[0] - un * n[0])
+    out[1] = k * (u[1] - un * n[1])
+    out[2] = k * (u[2] - un * n[2])
+    if ud <= 1e-9:
+        return 0.0
+    alpha = 0.5 * math.pi - math.acos(min(1.0, un / ud))
+    cl, cd = coefficients(alpha, cl_tab, cd_tab, step)
+    q = 0.5 * rho * area * ud
+    a = -q * cd
+    b = -q * cl * (1.0 if uf >= 0.0 else -1.0)
+    cn = a * un + b * uf  # along N
+    cf = a * uf - b * un  # along F
+    out[0] += cn * n[0] + cf * f_long[0]
+    out[1] += cn * n[1] + cf * f_long[1]
+    out[2] += cn * n[2] + cf * f_long[2]
     return alpha
 
 
@@ -223,7 +215,7 @@ def ellipsoid_buoyancy(center, rot, semi, method, cob_out):
     return frac
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, inline="always")
 def ambient_flow(p, params, prims, out):
     """Current plus vortices and sources at world point p."""
     out[0] = params[P_CX]
@@ -248,14 +240,22 @@ def ambient_flow(p, params, prims, out):
             out[2] += k * dz
 
 
-@numba.njit(cache=True, nogil=True)
-def _point_velocity(cvel, b, root_com, p, out):
+@numba.njit(cache=True, nogil=True, inline="always")
+def _point_velocity(cvel, b, root_com, p):
     """World velocity of point p on body b (cvel is about the root's subtree com)."""
     wx, wy, wz = cvel[b, 0], cvel[b, 1], cvel[b, 2]
     rx, ry, rz = p[0] - root_com[0], p[1] - root_com[1], p[2] - root_com[2]
-    out[0] = cvel[b, 3] + wy * rz - wz * ry
-    out[1] = cvel[b, 4] + wz * rx - wx * rz
-    out[2] = cvel[b, 5] + wx * ry - wy * rx
+    return cvel[b, 3] + wy * rz - wz * ry, cvel[b, 4] + wz * rx - wx * rz, cvel[b, 5] + wx * ry - wy * rx
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def relative_velocity(cvel, b, root_com, p, params, prims, follow, out):
+    """Velocity of point p on body b through the fluid around it."""
+    ambient_flow(p, params, prims, out)
+    vx, vy, vz = _point_velocity(cvel, b, root_com, p)
+    out[0] = vx - out[0] - follow[0]
+    out[1] = vy - out[1] - follow[1]
+    out[2] = vz - out[2] - follow[2]
 
 
 @numba.njit(cache=True, nogil=True)
@@ -264,12 +264,13 @@ def fluid_forces(
     face_seg, face_c, face_n, face_f, face_area,
     ell_c, ell_s, seg_volume,
     cl_tab, cd_tab, tab_step, params, prims,
-    xfrc, sub_frac,
+    xfrc, sub_frac, follow,
 ):  # fmt: skip
     """Fluid and buoyancy forces on every segment of one swimmer.
 
     Overwrites xfrc (MuJoCo's xfrc_applied: force, torque at each body's
-    centre of mass) and sub_frac (submerged fraction per segment).
+    centre of mass), sub_frac (submerged fraction per segment) and follow
+    (3,), the eq. 5 velocity of the fluid that moves with the swimmer.
     """
     rho = params[P_RHO]
     eta = params[P_ETA]
@@ -278,7 +279,6 @@ def fluid_forces(
     root_com = subtree_com[root]
     rot = np.empty((3, 3))
     p = np.empty(3)
-    v = np.empty(3)
     amb = np.empty(3)
     n = np.empty(3)
     fl = np.empty(3)
@@ -288,9 +288,9 @@ def fluid_forces(
     xfrc[:, :] = 0.0
 
     # eq. 5: the fluid near the swimmer follows the pelvis
-    _point_velocity(cvel, root, root_com, xpos[root], v)
     ambient_flow(xpos[root], params, prims, amb)
-    vs0, vs1, vs2 = v[0] - amb[0], v[1] - amb[1], v[2] - amb[2]
+    vx, vy, vz = _point_velocity(cvel, root, root_com, xpos[root])
+    vs0, vs1, vs2 = vx - amb[0], vy - amb[1], vz - amb[2]
     vs = math.sqrt(vs0 * vs0 + vs1 * vs1 + vs2 * vs2)
     ratio = params[P_RMIN]
     if vs > 1e-9:
@@ -298,7 +298,7 @@ def fluid_forces(
         along = (vs0 * ax + vs1 * ay + vs2 * az) / vs
         sin_a = math.sqrt(max(0.0, 1.0 - along * along))
         ratio = (params[P_RMAX] - params[P_RMIN]) * sin_a**3 + params[P_RMIN]
-    follow0, follow1, follow2 = ratio * vs0, ratio * vs1, ratio * vs2
+    follow[0], follow[1], follow[2] = ratio * vs0, ratio * vs1, ratio * vs2
 
     for s in range(seg_body.shape[0]):
         b = seg_body[s]
@@ -326,11 +326,7 @@ def fluid_forces(
             p[r] = xpos[b, r] + xmat[b, 3 * r] * face_c[i, 0] + xmat[b, 3 * r + 1] * face_c[i, 1] + xmat[b, 3 * r + 2] * face_c[i, 2]
             n[r] = xmat[b, 3 * r] * face_n[i, 0] + xmat[b, 3 * r + 1] * face_n[i, 1] + xmat[b, 3 * r + 2] * face_n[i, 2]
             fl[r] = xmat[b, 3 * r] * face_f[i, 0] + xmat[b, 3 * r + 1] * face_f[i, 1] + xmat[b, 3 * r + 2] * face_f[i, 2]
-        _point_velocity(cvel, b, root_com, p, v)
-        ambient_flow(p, params, prims, amb)
-        u[0] = v[0] - amb[0] - follow0
-        u[1] = v[1] - amb[1] - follow1
-        u[2] = v[2] - amb[2] - follow2
+        relative_velocity(cvel, b, root_com, p, params, prims, follow, u)
         if plate_force(u, n, fl, face_area[i] * frac, rho, eta, cl_tab, cd_tab, tab_step, f) < 0.0:
             continue
         rx, ry, rz = p[0] - xipos[b, 0], p[1] - xipos[b, 1], p[2] - xipos[b, 2]

@@ -6,25 +6,35 @@ import math
 
 import numpy as np
 
+from typing import TYPE_CHECKING
+
 from .body import HEAD, SEGMENT_NAMES
-from .simulation import Record
+
+if TYPE_CHECKING:
+    from .simulation import Record
 
 HEAD_SEGMENT = SEGMENT_NAMES.index(HEAD)
 
 
-def orientation_deg(root_mat: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Heading, pitch and roll (degrees) of the pelvis frames (N, 9).
+def orientation_deg(root_mat: np.ndarray, r0: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Heading, pitch and roll (degrees) of pelvis frames (N, 9) relative to the start r0.
 
     Heading is counter-clockwise seen from above (a left turn increases it),
-    pitch is positive head up, roll positive toward the swimmer's left, i.e.
-    the ZYX (yaw, pitch, roll) angles of the frame whose x is the head
-    direction and y the swimmer's left.  Heading is unwrapped.
+    pitch is positive head up, roll positive toward the swimmer's left: the
+    yaw-pitch-roll angles of S = R r0^T (sim.steering), heading and roll unwrapped.
     """
     r = root_mat.reshape(-1, 3, 3)
+    if r0 is not None:
+        r = r @ r0.T
     heading = np.unwrap(np.arctan2(r[:, 1, 0], r[:, 0, 0]))
     pitch = np.arcsin(np.clip(r[:, 2, 0], -1.0, 1.0))
     roll = np.unwrap(np.arctan2(-r[:, 2, 1], r[:, 2, 2]))
     return np.degrees(heading), np.degrees(pitch), np.degrees(roll)
+
+
+def tracking_error(record: Record) -> np.ndarray:
+    """Distance from the head to the target at each sample (NaN without a target)."""
+    return np.linalg.norm(record.segment_pos[:, HEAD_SEGMENT] - record.target, axis=1)
 
 
 def cycle_starts(record: Record, period_s: float) -> np.ndarray:
@@ -34,13 +44,15 @@ def cycle_starts(record: Record, period_s: float) -> np.ndarray:
     return np.array([s for s in starts if s < len(record.time)], dtype=np.int64)
 
 
-def run_metrics(record: Record, period_s: float, wall_seconds: float, diverged: bool) -> dict:
-    """The metrics `swimbench simulate` prints."""
+def run_metrics(record: Record, period_s: float, wall_seconds: float, diverged: bool, r0: np.ndarray | None = None) -> dict:
+    """The metrics `swimbench simulate` prints; r0 is the pelvis's starting orientation."""
     sim_seconds = float(record.time[-1]) if len(record.time) else 0.0
     pelvis = record.qpos[:, 0:3]
     start = np.array([0.0, 0.0]) if not len(pelvis) else pelvis[0, :2]
     distance = float(np.linalg.norm(pelvis[-1, :2] - start)) if len(pelvis) else 0.0
-    heading, pitch, roll = orientation_deg(record.root_mat)
+    heading, pitch, roll = orientation_deg(record.root_mat, r0)
+    error = tracking_error(record)
+    has_target = len(error) > 0 and not np.isnan(error).all()
     starts = cycle_starts(record, period_s)
     return {
         "sim_seconds": sim_seconds,
@@ -55,5 +67,7 @@ def run_metrics(record: Record, period_s: float, wall_seconds: float, diverged: 
         "heading_deg": [round(float(v), 3) for v in heading[starts]],
         "pitch_deg": [round(float(v), 3) for v in pitch[starts]],
         "roll_deg": [round(float(v), 3) for v in roll[starts]],
+        "tracking_error_mean_m": float(np.mean(error)) if has_target else None,
+        "tracking_error_final_m": float(error[-1]) if has_target else None,
         "diverged": diverged,
     }

@@ -18,10 +18,12 @@ import mujoco
 import numba
 import numpy as np
 
-from . import control, fluid
+from . import control, fluid, steering
+from .metrics import orientation_deg, run_metrics
 from .body import DOFS, SEGMENTS, BodyModel
 from .errors import SwimbenchError
-from .stroke import Stroke
+from .stroke import PERTURBATIONS, Stroke
+from .targets import Target
 
 _LIB = ctypes.CDLL(os.path.join(os.path.dirname(mujoco.__file__), f"libmujoco.so.{mujoco.__version__}"))
 _mj_step1 = _LIB.mj_step1
@@ -39,15 +41,19 @@ OK = -1
 @numba.njit(nogil=True)
 def _advance(
     mptr, dptr, nsteps, dt, t0, period, weights, tow_speed,
-    qpos, qvel, qfrc, xfrc, xpos, xmat, xipos, cvel, subtree_com, geom_xpos,
-    tracks, pd, fl, sub_frac, q_des,
+    qpos, qvel, qfrc, xfrc, xpos, xmat, xipos, cvel, subtree_com, geom_xpos, xaxis,
+    tracks, pd, fl, steer, sub_frac, q_des, follow,
     seg_geom, record_every, step_index, rec, rec_cursor,
 ):  # fmt: skip
     """Run nsteps closed-loop steps; return OK or the index of the step that diverged."""
     nkeys, kphase, kvalue, ktan, kinterp, kcyclic = tracks
     kind, qadr, vadr, first, kp, tmax, axis, lower, upper = pd
     seg_body, face_seg, face_c, face_n, face_f, face_a, ell_c, ell_s, vol, cl, cd, tstep, params, prims = fl
+    rules, target, has_target, forward, hand_body, pron_joint, pron_qpos, pron_dof, elbow_dof, palm = steer
     rec_t, rec_qpos, rec_qvel, rec_geom, rec_root, rec_frc = rec
+    root = seg_body[0]
+    hand_vel = np.zeros((2, 3))
+    direction = np.zeros(3)
     for k in range(nsteps):
         if tow_speed >= 0.0:
             qvel[0] = tow_speed
@@ -56,8 +62,13 @@ def _advance(
         control.desired_pose(nkeys, kphase, kvalue, ktan, kinterp, kcyclic, weights, now / period, lower, upper, q_des)
         fluid.fluid_forces(
             xpos, xmat, xipos, cvel, subtree_com, seg_body, face_seg, face_c, face_n, face_f, face_a,
-            ell_c, ell_s, vol, cl, cd, tstep, params, prims, xfrc, sub_frac,
+            ell_c, ell_s, vol, cl, cd, tstep, params, prims, xfrc, sub_frac, follow,
         )  # fmt: skip
+        if rules[0] > 0.0 or rules[2] > 0.0:
+            steering.desired_direction(xmat, subtree_com, root, target, has_target, forward, direction)
+            for h in range(2):
+                fluid.relative_velocity(cvel, hand_body[h], subtree_com[root], xipos[hand_body[h]], params, prims, follow, hand_vel[h])
+            steering.continuous_rules(q_des, qpos, xmat, xaxis, hand_vel, direction, rules, hand_body, pron_joint, pron_qpos, pron_dof, elbow_dof, palm, lower, upper)
         control.pd_torques(qpos, q_des, kind, qadr, vadr, first, kp, tmax, axis, qfrc)
         _mj_step2(mptr, dptr)
         for i in range(qvel.shape[0]):
@@ -72,7 +83,7 @@ def _advance(
             for s in range(seg_body.shape[0]):
                 rec_geom[r, s] = geom_xpos[seg_geom[s]]
                 rec_frc[r, s] = xfrc[seg_body[s]]
-            rec_root[r] = xmat[seg_body[0]]
+            rec_root[r] = xmat[root]
             rec_cursor[0] = r + 1
     return OK
 
@@ -87,6 +98,8 @@ class Record:
     segment_pos: np.ndarray  # (N, 16, 3) box centres
     root_mat: np.ndarray  # (N, 9) pelvis orientation, row-major
     segment_force: np.ndarray  # (N, 16, 6) fluid + buoyancy force, torque on each segment
+    target: np.ndarray  # (N, 3) the target's position, NaN without one
+    weights: np.ndarray  # (N, 6) per-cycle weights in force
 
     def save(self, path) -> None:
         np.savez_compressed(path, segments=np.array([s.name for s in SEGMENTS]), dofs=np.array([d.name for d in DOFS]), **self.__dict__)
@@ -104,11 +117,13 @@ class Divergence:
 
 @dataclass
 class Simulation:
-    """One swimmer performing a stroke in a fluid.
+    """One swimmer performing a stroke in a fluid, steered by the paper's layers.
 
-    ``weights`` are the per-cycle perturbation weights in
-    ``control.PERTURBATIONS`` order; writing ``fluid_params`` (see
-    ``sim.fluid.P_*``) changes the water of a running simulation.
+    ``layers``: "basic" (the stroke alone), "cycle" (plus per-cycle weights
+    toward the target) or "full" (plus the continuous rules in ``rules`` that
+    the stroke enables).  ``fixed_weights`` overrides the per-cycle policy
+    every cycle.  Writing ``fluid_params`` (see ``sim.fluid.P_*``) or moving an
+    interactive target changes a running simulation.
     """
 
     stroke: Stroke
@@ -116,10 +131,16 @@ class Simulation:
     torso_boost_l: float = 3.0
     timestep: float = 0.002
     record_every: int = 10
+    target: Target | None = None
+    layers: str = "full"
+    rules: tuple[str, ...] = steering.RULES
+    fixed_weights: dict[str, float] | None = None
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.torso_boost_l <= 3.0:
             raise SwimbenchError(f"torso boost must be between 0 and 3 L, got {self.torso_boost_l}")
+        if self.layers not in steering.LAYERS:
+            raise SwimbenchError(f"layers must be one of {', '.join(steering.LAYERS)}, got '{self.layers}'")
         self.body = BodyModel.build(self.timestep)
         self.model = self.body.model
         self.data = mujoco.MjData(self.model)
@@ -127,16 +148,23 @@ class Simulation:
         self.fluid_params = self.fluid.packed()
         self.primitives = self.fluid.packed_primitives()
         self.pd = control.PdTables.of(self.model)
-        self.weights = np.zeros(len(control.PERTURBATIONS))
+        self.hands = steering.HandTables.of(self.model)
+        self.weights = np.zeros(len(PERTURBATIONS))
         self.q_des = np.zeros(len(DOFS))
         self.sub_frac = np.zeros(len(SEGMENTS))
+        self.follow = np.zeros(3)
+        self.target_pos = np.zeros(3)
         self.set_stroke(self.stroke)
         self.reset()
 
     def set_stroke(self, stroke: Stroke) -> None:
         """Use a (possibly edited) stroke from the next step on."""
         self.stroke = stroke
-        self.tracks = control.pack_tracks([stroke.basic] + [stroke.perturbations[n] for n in control.PERTURBATIONS])
+        self.tracks = control.pack_tracks([stroke.basic] + [stroke.perturbations[n] for n in PERTURBATIONS])
+        self.r0 = steering.initial_rotation(stroke.initial["pitch_deg"])
+        self.policy = None
+        if stroke.calibration is not None:
+            self.policy = steering.CyclePolicy(steering.Calibration.from_dict(stroke.calibration), self.r0)
 
     def reset(self) -> None:
         """Back to rest at the stroke's starting pose, depth and pitch."""
@@ -144,16 +172,15 @@ class Simulation:
         self.time = 0.0
         self.steps = 0
         self.divergence: Divergence | None = None
-        init = self.stroke.initial
-        pitch = math.radians(init["pitch_deg"])
-        self.data.qpos[0:3] = (0.0, 0.0, -init["depth_m"])
-        self.data.qpos[3:7] = (math.cos(pitch / 2), 0.0, -math.sin(pitch / 2), 0.0)
+        self.weights[:] = 0.0
+        self.data.qpos[0:3] = (0.0, 0.0, -self.stroke.initial["depth_m"])
+        self.data.qpos[3:7] = steering.quaternion_of(self.r0)
         self.pose_to_qpos(self.desired_pose(0.0), self.data.qpos)
         mujoco.mj_forward(self.model, self.data)
         self._records: list[Record] = []
 
     def desired_pose(self, time_s: float) -> np.ndarray:
-        """Desired DOF angles (radians) at a stroke time, with the current weights."""
+        """Desired DOF angles (radians) at a stroke time with the current weights, before the rules."""
         t = self.tracks
         out = np.zeros(len(DOFS))
         control.desired_pose(t.nkeys, t.phase, t.value, t.tangent, t.interp, t.cyclic, self.weights, time_s / self.stroke.period_s, self.pd.lower, self.pd.upper, out)
@@ -169,8 +196,42 @@ class Simulation:
             else:
                 qpos[a : a + 4] = control.ball_target(pd.axis, pose, d)
 
+    def rule_params(self) -> np.ndarray:
+        """[palm on, strength, reach on, strength]: the continuous layer steers toward a target."""
+        on = self.layers == "full" and self.target is not None
+        palm, reach = (self.stroke.rules[r] for r in steering.RULES)
+        return np.array([
+            float(on and "palm" in self.rules and palm["enabled"]), palm["strength"],
+            float(on and "reach" in self.rules and reach["enabled"]), reach["strength"],
+        ])  # fmt: skip
+
+    def com_velocity(self) -> np.ndarray:
+        """Velocity of the whole body's centre of mass."""
+        return self.data.subtree_linvel[self.body.body_ids[0]].copy()
+
+    def _start_cycle(self) -> None:
+        """The per-cycle layer: choose this cycle's weights."""
+        if self.fixed_weights is not None:
+            self.weights[:] = [self.fixed_weights.get(n, 0.0) for n in PERTURBATIONS]
+            return
+        self.weights[:] = 0.0
+        if self.layers == "basic" or self.target is None:
+            return
+        if self.policy is None:
+            raise SwimbenchError(f"stroke '{self.stroke.name}' has no calibration for the per-cycle layer; run `swimbench calibrate {self.stroke.name}`")
+        root = self.body.body_ids[0]
+        mujoco.mj_forward(self.model, self.data)
+        com = self.data.subtree_com[root].copy()
+        speed = float(np.linalg.norm(self.com_velocity()[:2]))
+        pitch, roll = 0.0, 0.0
+        last_cycle = self._records[-1] if self._records else None
+        if last_cycle is not None and len(last_cycle.time):
+            _, pitches, rolls = orientation_deg(last_cycle.root_mat, self.r0)
+            pitch, roll = float(np.mean(pitches)), float(np.mean(rolls))
+        self.weights[:] = self.policy.weights(self.data.xmat[root], com, speed, self.target.position(self.time), pitch, roll)
+
     def _kernel_args(self):
-        d, g, pd, t = self.data, self.geometry, self.pd, self.tracks
+        d, g, pd, t, h = self.data, self.geometry, self.pd, self.tracks, self.hands
         tracks = (t.nkeys, t.phase, t.value, t.tangent, t.interp, t.cyclic)
         pdt = (pd.kind, pd.qpos_adr, pd.dof_adr, pd.first_dof, pd.kp, pd.max_torque, pd.axis, pd.lower, pd.upper)
         fl = (
@@ -178,40 +239,60 @@ class Simulation:
             g.ellipsoid_center, g.ellipsoid_semi, g.volume,
             fluid.CL_TABLE, fluid.CD_TABLE, fluid.TABLE_STEP_RAD, self.fluid_params, self.primitives,
         )  # fmt: skip
-        state = (d.qpos, d.qvel, d.qfrc_applied, d.xfrc_applied, d.xpos, d.xmat, d.xipos, d.cvel, d.subtree_com, d.geom_xpos)
-        return state, tracks, pdt, fl
+        steer = (self.rule_params(), self.target_pos, self.target is not None, self.r0[0].copy(),
+                 h.hand_body, h.pron_joint, h.pron_qpos, h.pron_dof, h.elbow_dof, h.palm)  # fmt: skip
+        state = (d.qpos, d.qvel, d.qfrc_applied, d.xfrc_applied, d.xpos, d.xmat, d.xipos, d.cvel, d.subtree_com, d.geom_xpos, d.xaxis)
+        return state, tracks, pdt, fl, steer
 
     def _new_record(self, n: int) -> Record:
         m = self.model
         return Record(
             time=np.zeros(n), qpos=np.zeros((n, m.nq)), qvel=np.zeros((n, m.nv)),
             segment_pos=np.zeros((n, len(SEGMENTS), 3)), root_mat=np.zeros((n, 9)),
-            segment_force=np.zeros((n, len(SEGMENTS), 6)),
+            segment_force=np.zeros((n, len(SEGMENTS), 6)), target=np.full((n, 3), np.nan),
+            weights=np.zeros((n, len(PERTURBATIONS))),
         )  # fmt: skip
 
+    def _steps_to_next_cycle(self) -> int:
+        next_cycle = math.floor(self.steps * self.timestep / self.stroke.period_s + 1e-9) + 1
+        return max(1, int(round(next_cycle * self.stroke.period_s / self.timestep)) - self.steps)
+
     def advance(self, nsteps: int, tow_speed: float = -1.0) -> bool:
-        """Step nsteps times, recording; False if the simulation diverged."""
-        if self.divergence is not None:
-            return False
+        """Step nsteps times, choosing weights at each cycle start; False if it diverged."""
+        while nsteps > 0:
+            if self.divergence is not None:
+                return False
+            if abs(self.time / self.stroke.period_s - round(self.time / self.stroke.period_s)) * self.stroke.period_s < 0.5 * self.timestep:
+                self._start_cycle()
+            n = min(nsteps, self._steps_to_next_cycle())
+            self._advance_chunk(n, tow_speed)
+            nsteps -= n
+        return self.divergence is None
+
+    def _advance_chunk(self, nsteps: int, tow_speed: float) -> None:
+        if self.target is not None:
+            self.target_pos[:] = self.target.position(self.time)
         nrec = (self.steps + nsteps) // self.record_every - self.steps // self.record_every
         rec = self._new_record(nrec)
         cursor = np.zeros(1, dtype=np.int64)
-        state, tracks, pdt, fl = self._kernel_args()
+        state, tracks, pdt, fl, steer = self._kernel_args()
         rec_arrays = (rec.time, rec.qpos, rec.qvel, rec.segment_pos, rec.root_mat, rec.segment_force)
         result = _advance(
             self.model._address, self.data._address, nsteps, self.timestep, self.time, self.stroke.period_s,
-            self.weights, tow_speed, *state, tracks, pdt, fl, self.sub_frac, self.q_des,
+            self.weights, tow_speed, *state, tracks, pdt, fl, steer, self.sub_frac, self.q_des, self.follow,
             self.body.geom_ids, self.record_every, self.steps, rec_arrays, cursor,
         )  # fmt: skip
         done = nsteps if result == OK else result + 1
         n = int(cursor[0])
-        self._records.append(Record(*(a[:n] for a in rec_arrays)))
+        part = Record(*(a[:n] for a in rec_arrays), target=rec.target[:n], weights=rec.weights[:n])
+        part.weights[:] = self.weights
+        if self.target is not None:
+            part.target[:] = [self.target.position(t) for t in part.time]
+        self._records.append(part)
         self.steps += done
         self.time = self.steps * self.timestep
         if result != OK or self.data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0:
             self.divergence = self._diagnose(self.steps)
-            return False
-        return True
 
     def _diagnose(self, step: int) -> Divergence:
         qvel = np.nan_to_num(np.abs(self.data.qvel), nan=np.inf)
@@ -235,6 +316,10 @@ class Simulation:
                 progress(done / total)
         return self.record()
 
+    def metrics(self, wall_seconds: float = 0.0) -> dict:
+        """What this run measured (`swimbench simulate`'s keys)."""
+        return run_metrics(self.record(), self.stroke.period_s, wall_seconds, self.divergence is not None, self.r0)
+
     def record(self) -> Record:
         """Everything recorded since the last reset, as one time series."""
         parts = self._records
@@ -242,4 +327,3 @@ class Simulation:
             merged = Record(*(np.concatenate([getattr(p, f) for p in parts]) for f in Record.__dataclass_fields__))
             self._records = [merged]
         return self._records[0]
-

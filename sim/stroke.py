@@ -160,6 +160,29 @@ class TrackSet(dict[str, Track]):
         """Degrees of every DOF that has a track."""
         return {name: track.evaluate(phase) for name, track in self.items()}
 
+    def mirrored(self, phase_shift: float = 0.0) -> TrackSet:
+        """The same motion with left and right exchanged, optionally half a cycle later.
+
+        Limb DOFs swap sides (their signs already mean the same motion on both
+        sides); the spine's and neck's bend and twist change sign.
+        """
+        out = TrackSet()
+        for name, track in self.items():
+            other = mirror_dof_name(name)
+            sign = -1.0 if name.endswith(("_bend", "_twist")) else 1.0
+            keys = sorted((Key(wrap_phase(k.phase + phase_shift), sign * k.value, k.interp) for k in track.keys), key=lambda k: k.phase)
+            out[other] = Track(keys, track.cyclic)
+        return out
+
+
+def mirror_dof_name(name: str) -> str:
+    """shoulder_l_flex <-> shoulder_r_flex; a spine DOF is its own mirror."""
+    if "_l_" in name:
+        return name.replace("_l_", "_r_")
+    if "_r_" in name:
+        return name.replace("_r_", "_l_")
+    return name
+
 
 def default_rules() -> dict[str, dict[str, Any]]:
     """The continuous-layer rules, both on at full strength."""

@@ -4,7 +4,6 @@ import functools
 
 import pytest
 
-from sim.metrics import run_metrics
 from sim.simulation import Simulation
 from sim.stroke import load_stroke, resolve_stroke
 
@@ -15,7 +14,7 @@ def swim(stroke: str, seconds: float = 20.0) -> dict:
     s = load_stroke(resolve_stroke(stroke))
     sim = Simulation(s)
     record = sim.run(seconds)
-    metrics = run_metrics(record, s.period_s, 1.0, sim.divergence is not None)
+    metrics = sim.metrics()
     metrics["record"] = record
     return metrics
 

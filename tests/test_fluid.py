@@ -293,7 +293,7 @@ def _forces(model, data, geometry, params, sub):
         data.xpos, data.xmat, data.xipos, data.cvel, data.subtree_com, np.array([model.body("box").id]),
         g.face_seg, g.face_center, g.face_normal, g.face_long, g.face_area,
         g.ellipsoid_center, g.ellipsoid_semi, g.volume, *TABLES, params, np.zeros((0, 6)),
-        data.xfrc_applied, sub,
+        data.xfrc_applied, sub, np.zeros(3),
     )  # fmt: skip
 
 
@@ -444,7 +444,7 @@ def _swimmer_forces(qvel, **fluid_kw):
         data.xpos, data.xmat, data.xipos, data.cvel, data.subtree_com, body.body_ids,
         g.face_seg, g.face_center, g.face_normal, g.face_long, g.face_area,
         g.ellipsoid_center, g.ellipsoid_semi, g.volume, *TABLES,
-        fluid.FluidParams(**fluid_kw).packed(), np.zeros((0, 6)), xfrc, sub,
+        fluid.FluidParams(**fluid_kw).packed(), np.zeros((0, 6)), xfrc, sub, np.zeros(3),
     )  # fmt: skip
     assert np.all(sub == 1.0)
     return xfrc[body.body_ids]

@@ -93,18 +93,24 @@ def cmd_model(args) -> dict:
 
 
 def cmd_simulate(args) -> dict:
-    from sim.metrics import run_metrics
     from sim.simulation import Simulation
     from sim.stroke import load_stroke, resolve_stroke
 
+    from sim.steering import parse_rules, parse_weights
+    from sim.targets import parse_target
+
     stroke = load_stroke(resolve_stroke(args.stroke))
-    sim = Simulation(stroke, fluid=_fluid(args), torso_boost_l=args.torso_boost)
+    sim = Simulation(
+        stroke, fluid=_fluid(args), torso_boost_l=args.torso_boost, target=parse_target(args.target),
+        layers=args.layers, rules=parse_rules(args.rules),
+        fixed_weights=parse_weights(args.weights) if args.weights else None,
+    )  # fmt: skip
     start = time.perf_counter()
     record = sim.run(args.seconds)
     wall = time.perf_counter() - start
     if args.record:
         record.save(args.record)
-    result = run_metrics(record, stroke.period_s, wall, sim.divergence is not None)
+    result = sim.metrics(wall)
     if sim.divergence is not None:
         result["divergence"] = sim.divergence.message()
         print(f"swimbench simulate: {sim.divergence.message()}", file=sys.stderr)
@@ -117,6 +123,40 @@ def cmd_drag(args) -> dict:
     speeds = args.speeds
     drag = towed_drag(speeds, fluid=_fluid(args), torso_boost_l=args.torso_boost)
     return {"speeds_mps": speeds, "drag_n": drag, "narita_2017_n": [23.5 * v * v for v in speeds]}
+
+
+def _progress(command: str):
+    """A one-line progress counter on stderr for long work."""
+
+    def report(done: int, total: int) -> None:
+        end = "\n" if done == total else ""
+        print(f"\rswimbench {command}: {done}/{total} simulations", end=end, file=sys.stderr, flush=True)
+
+    return report
+
+
+def cmd_calibrate(args) -> dict:
+    from sim.stroke import load_stroke, resolve_stroke, save_stroke
+    from workbench.calibration import calibrate
+
+    source = resolve_stroke(args.stroke)
+    stroke = load_stroke(source)
+    stroke.calibration = calibrate(stroke, progress=_progress("calibrate"))
+    out = args.out or source
+    save_stroke(stroke, out)
+    table = stroke.calibration["turn_deg"]
+    return {"stroke": str(out), "speeds_mps": stroke.calibration["speeds_mps"], "weights": stroke.calibration["weights"],
+            "turn_at_weight_1_deg": {name: [row[-1] for row in rows] for name, rows in table.items()}}  # fmt: skip
+
+
+def cmd_reproduce(args) -> dict:
+    from workbench.experiments import EXPERIMENTS, reproduce
+
+    names = args.figures or list(EXPERIMENTS)
+    unknown = [n for n in names if n not in EXPERIMENTS]
+    if unknown:
+        raise SwimbenchError(f"unknown experiment {', '.join(unknown)}; expected some of {', '.join(EXPERIMENTS)}")
+    return reproduce(names, args.out, progress=lambda done, total: print(f"swimbench reproduce: {done}/{total} figures", file=sys.stderr))
 
 
 def cmd_bench(args) -> dict:
@@ -140,6 +180,10 @@ def build_parser() -> argparse.ArgumentParser:
     _add_fluid_options(p)
     p.add_argument("--json", metavar="PATH", default="-")
     p.add_argument("--record", metavar="PATH", help="save the time series (.npz)")
+    p.add_argument("--target", default="none", metavar="none|point:X,Y,Z|line:SPEED|figure8:W,H,PERIOD|PATH.csv")
+    p.add_argument("--layers", default="full", choices=("basic", "cycle", "full"), help="control layers in use (default full)")
+    p.add_argument("--rules", default="palm,reach", metavar="palm,reach|palm|reach|none", help="continuous rules in use")
+    p.add_argument("--weights", metavar="NAME=W[,NAME=W...]", help="fixed per-cycle weights every cycle, overriding the target policy")
     p.set_defaults(run=cmd_simulate)
 
     p = sub.add_parser("drag", help="passive drag of the swimmer towed in a streamlined glide")
@@ -147,6 +191,18 @@ def build_parser() -> argparse.ArgumentParser:
     _add_fluid_options(p)
     p.add_argument("--json", metavar="PATH", default="-")
     p.set_defaults(run=cmd_drag)
+
+    p = sub.add_parser("calibrate", help="calibrate the per-cycle layer: weight against turn, written into the stroke file")
+    p.add_argument("stroke", metavar="STROKE")
+    p.add_argument("--out", metavar="PATH", help="write the calibrated stroke here (default: over the input file)")
+    p.add_argument("--json", metavar="PATH", default="-")
+    p.set_defaults(run=cmd_calibrate)
+
+    p = sub.add_parser("reproduce", help="reproduce the paper's experiments as DIR/figN.png and figN.json")
+    p.add_argument("figures", nargs="*", metavar="FIG", help="fig7 fig11 fig13 fig14 fig15 fig16 (default: all)")
+    p.add_argument("--out", metavar="DIR", required=True)
+    p.add_argument("--json", metavar="PATH", default="-")
+    p.set_defaults(run=cmd_reproduce)
 
     p = sub.add_parser("bench", help="time the closed loop against a bare MuJoCo step")
     p.add_argument("--stroke", default="breaststroke")

@@ -1,0 +1,248 @@
+"""The paper's upper control layers (4.3, 4.4): per-cycle perturbation weights
+chosen from a calibration, and the continuous palm-orientation and arm-reach rules.
+
+The swimmer's frame ``S`` is its pelvis orientation relative to how it
+started, ``S = R_pelvis R_0^T``: forward is ``S e_x``, left ``S e_y``, up
+``S e_z``, whether the stroke is prone or upright.  Heading, pitch and roll
+(``sim.metrics.orientation_deg``) are the yaw-pitch-roll angles of ``S``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import mujoco
+import numba
+import numpy as np
+
+from .body import DOF_NAMES, SIDES
+from .errors import SwimbenchError
+from .stroke import PERTURBATIONS
+
+# Which sequence turns which way: (axis, sign), the sign of the wanted change.
+SEQUENCE_AXIS = {
+    "yaw_left": ("heading", 1.0),
+    "yaw_right": ("heading", -1.0),
+    "pitch_up": ("pitch", 1.0),
+    "pitch_down": ("pitch", -1.0),
+    "roll_left": ("roll", 1.0),
+    "roll_right": ("roll", -1.0),
+}
+LAYERS = ("basic", "cycle", "full")
+RULES = ("palm", "reach")
+REACH_RANGE_RAD = math.radians(30.0)
+MAX_PALM_TURN_RAD = math.radians(60.0)
+ATTITUDE_GAIN = 0.5
+MIN_HAND_SPEED = 0.1  # m/s: slower than this a hand's flow direction means little
+
+
+def initial_rotation(pitch_deg: float) -> np.ndarray:
+    """Pelvis orientation at the start: prone (0) or pitched head up."""
+    p = math.radians(pitch_deg)
+    c, s = math.cos(p), math.sin(p)
+    return np.array([[c, 0.0, -s], [0.0, 1.0, 0.0], [s, 0.0, c]])
+
+
+def quaternion_of(r: np.ndarray) -> np.ndarray:
+    """MuJoCo quaternion (w, x, y, z) of a rotation matrix."""
+    q = np.zeros(4)
+    mujoco.mju_mat2Quat(q, r.reshape(-1))
+    return q
+
+
+def swimmer_angles(root_mat: np.ndarray, r0: np.ndarray) -> tuple[float, float, float]:
+    """Heading, pitch, roll (radians) of one pelvis frame (9,) relative to r0."""
+    s = root_mat.reshape(3, 3) @ r0.T
+    return math.atan2(s[1, 0], s[0, 0]), math.asin(max(-1.0, min(1.0, s[2, 0]))), math.atan2(-s[2, 1], s[2, 2])
+
+
+@dataclass(frozen=True)
+class Calibration:
+    """Per-cycle change of each sequence's axis against its weight, at several speeds.
+
+    ``turn_deg[name][i][j]`` is the mean change per cycle (degrees, in the
+    sequence's own direction, the unperturbed drift taken off) at speed
+    ``speeds_mps[i]`` and weight ``weights[j]``.
+    """
+
+    speeds_mps: list[float]
+    weights: list[float]
+    turn_deg: dict[str, list[list[float]]]
+    reference: dict[str, float]  # pitch and roll (deg) at cycle starts, unperturbed
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "Calibration":
+        return cls(list(d["speeds_mps"]), list(d["weights"]), {k: [list(r) for r in v] for k, v in d["turn_deg"].items()}, dict(d["reference"]))
+
+    def to_dict(self) -> dict:
+        return {"speeds_mps": self.speeds_mps, "weights": self.weights, "turn_deg": self.turn_deg, "reference": self.reference}
+
+    def weight_for(self, name: str, wanted_deg: float, speed: float) -> float:
+        """The weight that turns `wanted_deg` (>= 0) per cycle at `speed`: the table inverted."""
+        if wanted_deg <= 0.0:
+            return 0.0
+        table = np.array(self.turn_deg[name])  # (speeds, weights)
+        speeds = np.array(self.speeds_mps)
+        order = np.argsort(speeds)
+        at_speed = np.array([np.interp(speed, speeds[order], table[order, j]) for j in range(table.shape[1])])
+        angles = np.concatenate([[0.0], np.maximum.accumulate(np.maximum(at_speed, 0.0))])
+        weights = np.concatenate([[0.0], self.weights])
+        if angles[-1] <= 1e-9:
+            return 0.0
+        # the last weight when the wanted turn is out of reach; a monotone table inverts by interpolation
+        return float(np.interp(min(wanted_deg, angles[-1]), angles, weights))
+
+
+@dataclass
+class CyclePolicy:
+    """Chooses the six weights at each cycle start from where the target is."""
+
+    calibration: Calibration
+    r0: np.ndarray
+    gain: float = 1.0
+
+    def weights(self, root_mat: np.ndarray, com: np.ndarray, speed: float, target: np.ndarray, pitch_deg: float, roll_deg: float) -> np.ndarray:
+        """Weights for the coming cycle; pitch and roll are the swimmer's mean over the last one.
+
+        Heading is steered by the whole yaw error; pitch toward the target's
+        elevation and roll back to the unperturbed stroke's, by half the error
+        a cycle, since buoyancy already pulls them back.
+        """
+        s = root_mat.reshape(3, 3) @ self.r0.T
+        local = s.T @ (target - com)
+        yaw_error = math.degrees(math.atan2(local[1], local[0]))
+        elevation = math.degrees(math.atan2(target[2] - com[2], math.hypot(*(target[:2] - com[:2]))))
+        reference = self.calibration.reference
+        wanted = {
+            "heading": self.gain * yaw_error,
+            "pitch": ATTITUDE_GAIN * (elevation + reference["pitch_deg"] - pitch_deg),
+            "roll": ATTITUDE_GAIN * (reference["roll_deg"] - roll_deg),
+        }
+        out = np.zeros(len(PERTURBATIONS))
+        for i, name in enumerate(PERTURBATIONS):
+            axis, sign = SEQUENCE_AXIS[name]
+            out[i] = self.calibration.weight_for(name, sign * wanted[axis], speed)
+        return out
+
+
+def parse_weights(text: str) -> dict[str, float]:
+    """`NAME=W[,NAME=W...]` with NAME one of the six sequences."""
+    weights = {}
+    for item in text.split(","):
+        name, eq, value = item.partition("=")
+        if not eq or name not in PERTURBATIONS:
+            raise SwimbenchError(f"weights '{text}': expected NAME=W[,NAME=W...] with NAME one of {', '.join(PERTURBATIONS)}; got '{item}'")
+        try:
+            weights[name] = float(value)
+        except ValueError:
+            raise SwimbenchError(f"weights '{text}': '{value}' is not a number") from None
+        if not math.isfinite(weights[name]):
+            raise SwimbenchError(f"weights '{text}': '{value}' is not a finite number")
+    return weights
+
+
+def parse_rules(text: str) -> tuple[str, ...]:
+    """`palm,reach`, `palm`, `reach` or `none`."""
+    if text == "none":
+        return ()
+    rules = tuple(text.split(","))
+    bad = [r for r in rules if r not in RULES]
+    if bad or len(set(rules)) != len(rules):
+        raise SwimbenchError(f"rules '{text}': expected palm,reach, palm, reach or none")
+    return rules
+
+
+@dataclass(frozen=True)
+class HandTables:
+    """Where the continuous rules read and write, per hand (left, right)."""
+
+    hand_body: np.ndarray  # (2,) MuJoCo body ids
+    pron_joint: np.ndarray  # (2,) MuJoCo joint ids of elbow_*_pron
+    pron_qpos: np.ndarray  # (2,) qpos addresses
+    pron_dof: np.ndarray  # (2,) index in the stroke's DOFs
+    elbow_dof: np.ndarray  # (2,) index of elbow_*_flex
+    palm: np.ndarray  # (2, 3) palm normal in the hand frame
+
+    @classmethod
+    def of(cls, model) -> "HandTables":
+        rows = []
+        for side in SIDES:
+            j = model.joint(f"elbow_{side}_pron")
+            rows.append((model.body(f"hand_{side}").id, j.id, j.qposadr[0], DOF_NAMES.index(f"elbow_{side}_pron"), DOF_NAMES.index(f"elbow_{side}_flex"), (0.0, -1.0 if side == "l" else 1.0, 0.0)))
+        cols = list(zip(*rows))
+        return cls(*(np.array(c, dtype=np.int64) for c in cols[:5]), np.array(cols[5], dtype=np.float64))
+
+
+@numba.njit(cache=True, nogil=True)
+def desired_direction(xmat, subtree_com, root, target, has_target, forward, out):
+    """Unit vector from the swimmer toward its target, or its forward axis."""
+    if has_target:
+        for r in range(3):
+            out[r] = target[r] - subtree_com[root, r]
+    else:
+        for r in range(3):
+            out[r] = xmat[root, 3 * r] * forward[0] + xmat[root, 3 * r + 1] * forward[1] + xmat[root, 3 * r + 2] * forward[2]
+    norm = math.sqrt(out[0] * out[0] + out[1] * out[1] + out[2] * out[2])
+    if norm > 1e-9:
+        out /= norm
+
+
+@numba.njit(cache=True, nogil=True)
+def _signed_angle(n, u, a):
+    """Angle turning n onto u about the unit axis a."""
+    cx = n[1] * u[2] - n[2] * u[1]
+    cy = n[2] * u[0] - n[0] * u[2]
+    cz = n[0] * u[1] - n[1] * u[0]
+    return math.atan2(cx * a[0] + cy * a[1] + cz * a[2], n[0] * u[0] + n[1] * u[1] + n[2] * u[2])
+
+
+@numba.njit(cache=True, nogil=True)
+def continuous_rules(q_des, qpos, xmat, xaxis, hand_vel_rel, direction, rules, hands_body, pron_joint, pron_qpos, pron_dof, elbow_dof, palm, lower, upper):
+    """Palm orientation and arm reach (paper 4.4) from each hand's flow.
+
+    A hand whose drag would push toward `direction` (its flow-relative velocity
+    points away from it) should push harder: the palm turns to face its flow
+    and the elbow opens; a hand whose drag would hold the swimmer back slices
+    (palm edge-on) and tucks in.  rules = [palm on, palm strength, reach on,
+    reach strength]; hand_vel_rel is (2, 3).
+    """
+    n = np.empty(3)
+    u = np.empty(3)
+    for h in range(2):
+        vx, vy, vz = hand_vel_rel[h, 0], hand_vel_rel[h, 1], hand_vel_rel[h, 2]
+        speed = math.sqrt(vx * vx + vy * vy + vz * vz)
+        if speed < MIN_HAND_SPEED:
+            continue
+        vx, vy, vz = vx / speed, vy / speed, vz / speed
+        helps = -(vx * direction[0] + vy * direction[1] + vz * direction[2])  # -1..1
+        if rules[2] > 0.0:
+            e = elbow_dof[h]
+            q_des[e] = min(upper[e], max(lower[e], q_des[e] - rules[3] * helps * REACH_RANGE_RAD))
+        if rules[0] <= 0.0:
+            continue
+        a = xaxis[pron_joint[h]]
+        b = hands_body[h]
+        for r in range(3):
+            n[r] = xmat[b, 3 * r] * palm[h, 0] + xmat[b, 3 * r + 1] * palm[h, 1] + xmat[b, 3 * r + 2] * palm[h, 2]
+        along = vx * a[0] + vy * a[1] + vz * a[2]
+        u[0], u[1], u[2] = vx - along * a[0], vy - along * a[1], vz - along * a[2]
+        norm = math.sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2])
+        if norm < 1e-6:
+            continue
+        u /= norm
+        if helps > 0.0:  # face the flow
+            turn = _signed_angle(n, u, a)
+        else:  # slice: the nearer of the two edge-on orientations
+            ex = a[1] * u[2] - a[2] * u[1]
+            ey = a[2] * u[0] - a[0] * u[2]
+            ez = a[0] * u[1] - a[1] * u[0]
+            if ex * n[0] + ey * n[1] + ez * n[2] < 0.0:
+                ex, ey, ez = -ex, -ey, -ez
+            u[0], u[1], u[2] = ex, ey, ez
+            turn = _signed_angle(n, u, a)
+        turn = min(MAX_PALM_TURN_RAD, max(-MAX_PALM_TURN_RAD, turn))
+        blend = min(1.0, rules[1] * abs(helps))
+        d = pron_dof[h]
+        wanted = qpos[pron_qpos[h]] + turn
+        q_des[d] = min(upper[d], max(lower[d], (1.0 - blend) * q_des[d] + blend * wanted))

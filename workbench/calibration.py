@@ -1,0 +1,109 @@
+"""Calibration of the per-cycle layer (paper 4.3): simulations at several speeds in
+still fluid, weight against turn, for each of the six perturbation sequences.
+
+Heading accumulates, so a yaw sequence is measured as its change of heading
+per cycle.  Buoyancy rights pitch and roll within a cycle or two, so a pitch or
+roll sequence is measured as the attitude it holds, relative to the
+unperturbed stroke.  Either way the unperturbed stroke's own drift is taken
+off, and the result is in the sequence's own direction (a left turn is
+positive for yaw_left and for yaw_right turning right).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+
+import numpy as np
+
+from sim.metrics import orientation_deg
+from sim.simulation import Simulation
+from sim.steering import SEQUENCE_AXIS, Calibration
+from sim.stroke import PERTURBATIONS, Stroke
+
+WEIGHTS = (0.25, 0.5, 0.75, 1.0)
+SPEED_FRACTIONS = (0.0, 0.5, 1.0)
+CYCLES = 6
+SETTLE_CYCLES = 2  # cycles left out of the measurement while the swimmer settles
+
+
+@dataclass(frozen=True)
+class Run:
+    """One calibration simulation: a sequence at a weight from a starting speed."""
+
+    sequence: str | None
+    weight: float
+    start_speed: float
+
+
+def _measure(stroke: Stroke, run: Run) -> dict:
+    weights = {run.sequence: run.weight} if run.sequence else {}
+    sim = Simulation(stroke, fixed_weights=weights)
+    forward = sim.r0[0]  # the swimmer's forward axis in the pelvis frame
+    sim.data.qvel[0:3] = sim.data.xmat[sim.body.body_ids[0]].reshape(3, 3) @ forward * run.start_speed
+    record = sim.run(CYCLES * stroke.period_s)
+    if sim.divergence is not None:
+        raise RuntimeError(sim.divergence.message())
+    heading, pitch, roll = orientation_deg(record.root_mat, sim.r0)
+    starts = [int(np.searchsorted(record.time, c * stroke.period_s)) for c in range(SETTLE_CYCLES, CYCLES)]
+    starts = [min(i, len(record.time) - 1) for i in starts]
+    settled = record.time >= SETTLE_CYCLES * stroke.period_s
+    xy = record.qpos[settled, :2]
+    span = record.time[settled][-1] - record.time[settled][0]
+    return {
+        "heading": float(np.mean(np.diff(heading[starts]))),
+        "pitch": float(np.mean(pitch[settled])),
+        "roll": float(np.mean(roll[settled])),
+        "speed": float(np.linalg.norm(xy[-1] - xy[0]) / span),
+    }
+
+
+def calibrate(stroke: Stroke, typical_speed: float | None = None, workers: int | None = None, progress=None) -> dict:
+    """Run the sweep and return the stroke's calibration (a JSON-ready dict).
+
+    `typical_speed` is the stroke's cruising speed (measured from a run of the
+    basic stroke when not given); the sweep starts the swimmer at 0, half and
+    all of it.  Runs go on `workers` threads (default: every core).
+    """
+    workers = workers or os.cpu_count() or 1
+    if typical_speed is None:
+        typical_speed = _measure(stroke, Run(None, 0.0, 0.0))["speed"]
+    speeds = [f * typical_speed for f in SPEED_FRACTIONS]
+    runs = [Run(None, 0.0, v) for v in speeds] + [Run(name, w, v) for name in PERTURBATIONS for v in speeds for w in WEIGHTS]
+    done = 0
+
+    def work(run: Run) -> dict:
+        nonlocal done
+        result = _measure(stroke, run)
+        done += 1
+        if progress is not None:
+            progress(done, len(runs))
+        return result
+
+    with ThreadPoolExecutor(max_workers=workers) as pool:
+        results = dict(zip(runs, pool.map(work, runs)))
+    base = {v: results[Run(None, 0.0, v)] for v in speeds}
+    turn = {}
+    for name in PERTURBATIONS:
+        axis, sign = SEQUENCE_AXIS[name]
+        turn[name] = [[round(sign * (results[Run(name, w, v)][axis] - base[v][axis]), 4) for w in WEIGHTS] for v in speeds]
+    calibration = Calibration(
+        speeds_mps=[round(base[v]["speed"], 4) for v in speeds],
+        weights=list(WEIGHTS),
+        turn_deg=turn,
+        reference={"pitch_deg": round(float(np.mean([b["pitch"] for b in base.values()])), 4),
+                   "roll_deg": round(float(np.mean([b["roll"] for b in base.values()])), 4)},
+    )  # fmt: skip
+    out = calibration.to_dict()
+    out["method"] = {
+        "cycles": CYCLES,
+        "settle_cycles": SETTLE_CYCLES,
+        "start_speeds_mps": [round(v, 4) for v in speeds],
+        "heading": "change per cycle (deg)",
+        "pitch_roll": "attitude held, relative to the unperturbed stroke (deg)",
+    }
+    if not all(math.isfinite(x) for rows in turn.values() for row in rows for x in row):
+        raise RuntimeError("calibration produced non-finite turns")
+    return out
