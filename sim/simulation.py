@@ -286,7 +286,7 @@ class Simulation:
         n = int(cursor[0])
         part = Record(*(a[:n] for a in rec_arrays), target=rec.target[:n], weights=rec.weights[:n])
         part.weights[:] = self.weights
-        if self.target is not None:
+        if self.target is not None and n:
             part.target[:] = [self.target.position(t) for t in part.time]
         self._records.append(part)
         self.steps += done

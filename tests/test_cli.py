@@ -44,6 +44,12 @@ def test_simulate_writes_its_metrics(tmp_path, capsys):
         (["simulate", "breaststroke", "--torso-boost", "5"], ["torso boost", "0 and 3"]),
         (["model", "--fluid-density", "-3"], ["--fluid-density", "positive"]),
         (["simulate", "breaststroke", "--bogus"], ["--bogus"]),
+        (["simulate", "breaststroke", "--target", "point:1"], ["point:X,Y,Z"]),
+        (["simulate", "breaststroke", "--weights", "spin=1"], ["spin", "yaw_left"]),
+        (["simulate", "breaststroke", "--rules", "fins"], ["palm,reach"]),
+        (["simulate", "breaststroke", "--layers", "all"], ["--layers", "basic"]),
+        (["calibrate", "no_such_stroke"], ["no_such_stroke"]),
+        (["reproduce", "fig99", "--out", "x"], ["fig99", "fig7"]),
     ],
 )
 def test_bad_input_gets_one_line(args, words):
@@ -54,6 +60,12 @@ def test_bad_input_gets_one_line(args, words):
     assert "Traceback" not in result.stderr
     for word in words:
         assert word in lines[0]
+
+
+def test_simulate_with_a_target_reports_tracking(capsys):
+    assert main(["simulate", "breaststroke", "--seconds", "3", "--target", "point:5,0,-0.3", "--json", "-"]) == 0
+    metrics = json.loads(capsys.readouterr().out)
+    assert metrics["tracking_error_mean_m"] > 0 and metrics["tracking_error_final_m"] > 0
 
 
 def test_malformed_and_unknown_field_files(tmp_path):

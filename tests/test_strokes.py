@@ -31,6 +31,23 @@ def test_swims_20_s_without_divergence(name, swum):
 
 
 @pytest.mark.parametrize("name", STROKES)
+def test_stable_for_a_minute(name):
+    sim = Simulation(load_stroke(resolve_stroke(name)))
+    sim.run(60.0)
+    assert sim.divergence is None
+
+
+@pytest.mark.parametrize("name", STROKES)
+def test_the_kernel_evaluates_keys_as_the_reference_does(name):
+    stroke = load_stroke(resolve_stroke(name))
+    sim = Simulation(stroke)
+    lower, upper = np.degrees(sim.pd.lower), np.degrees(sim.pd.upper)
+    for t in np.linspace(-0.3, 2.5 * stroke.period_s, 97):
+        reference = np.array(list(stroke.desired_pose_deg(t).values()))
+        np.testing.assert_allclose(np.degrees(sim.desired_pose(t)), np.clip(reference, lower, upper), atol=1e-10)
+
+
+@pytest.mark.parametrize("name", STROKES)
 def test_same_result_twice(name):
     runs = []
     for _ in range(2):

@@ -1,0 +1,160 @@
+"""The upper control layers: targets, the per-cycle policy, the calibration, the continuous rules."""
+
+import functools
+
+import numpy as np
+import pytest
+
+from sim.errors import SwimbenchError
+from sim.fluid import FluidParams
+from sim.simulation import Simulation
+from sim.steering import Calibration, parse_rules, parse_weights
+from sim.stroke import PERTURBATIONS, load_stroke, resolve_stroke, shipped_strokes
+from sim.targets import FigureEightTarget, FixedTarget, InteractiveTarget, LineTarget, TrajectoryTarget, parse_target
+from workbench.calibration import Run, _measure
+
+
+# ------------------------------------------------------------------ targets
+def test_line_starts_three_metres_ahead_and_moves_along_x():
+    line = parse_target("line:0.3")
+    np.testing.assert_allclose(line.position(0.0)[:2], [3.0, 0.0])
+    np.testing.assert_allclose(line.position(10.0) - line.position(0.0), [3.0, 0.0, 0.0])
+
+
+def test_figure_eight_is_centred_ahead_and_spans_w_by_h():
+    target = parse_target("figure8:12,6,90")
+    points = np.array([target.position(t) for t in np.linspace(0, 90, 901)])
+    assert points[:, 0].min() == pytest.approx(2.0, abs=1e-3) and points[:, 0].max() == pytest.approx(14.0, abs=1e-3)
+    assert points[:, 1].min() == pytest.approx(-3.0, abs=1e-2) and points[:, 1].max() == pytest.approx(3.0, abs=1e-2)
+    np.testing.assert_allclose(points[0], points[-1], atol=1e-9)  # once around every period
+    assert np.all(points[:, 2] == pytest.approx(-0.3))
+
+
+def test_trajectory_file_is_interpolated_and_held_at_its_ends(tmp_path):
+    path = tmp_path / "path.csv"
+    path.write_text("t,x,y,z\n0,0,0,0\n10,10,5,-1\n")
+    target = parse_target(str(path))
+    assert isinstance(target, TrajectoryTarget)
+    np.testing.assert_allclose(target.position(5.0), [5.0, 2.5, -0.5])
+    np.testing.assert_allclose(target.position(20.0), [10.0, 5.0, -1.0])
+
+
+@pytest.mark.parametrize(
+    "text, content, words",
+    [
+        ("point:1,2", None, ["point:X,Y,Z"]),
+        ("figure8:12,6,-1", None, ["positive"]),
+        ("circle:3", None, ["expected none"]),
+        ("bad.csv", "x,y\n1,2\n", ["t,x,y,z"]),
+        ("bad.csv", "t,x,y,z\n0,0,0,0\n1,a,0,0\n", ["line 3"]),
+        ("bad.csv", "t,x,y,z\n1,0,0,0\n0,0,0,0\n", ["increase"]),
+    ],
+)
+def test_bad_targets_get_their_message(tmp_path, monkeypatch, text, content, words):
+    monkeypatch.chdir(tmp_path)
+    if content is not None:
+        (tmp_path / text).write_text(content)
+    with pytest.raises(SwimbenchError) as error:
+        parse_target(text)
+    for word in words:
+        assert word in str(error.value)
+
+
+def test_weights_and_rules_parse_or_say_why():
+    assert parse_weights("yaw_left=1,pitch_up=0.5") == {"yaw_left": 1.0, "pitch_up": 0.5}
+    assert parse_rules("none") == () and parse_rules("palm,reach") == ("palm", "reach")
+    with pytest.raises(SwimbenchError, match="yaw_lft"):
+        parse_weights("yaw_lft=1")
+    with pytest.raises(SwimbenchError, match="palm,reach"):
+        parse_rules("palms")
+
+
+def test_an_interactive_target_moves_while_the_simulation_runs():
+    target = InteractiveTarget()
+    sim = Simulation(load_stroke(resolve_stroke("breaststroke")), target=target)
+    sim.advance(100)
+    target.move_to((0.0, 4.0, -0.3))
+    sim.advance(100)
+    record = sim.record()
+    np.testing.assert_allclose(record.target[-1], [0.0, 4.0, -0.3])
+    assert record.target[0, 1] == pytest.approx(0.0)
+
+
+# ------------------------------------------------------------- calibration
+def test_the_calibration_inverts_weight_against_turn():
+    calibration = Calibration([0.0, 1.0], [0.5, 1.0], {"yaw_left": [[10.0, 20.0], [5.0, 10.0]]}, {"pitch_deg": 0.0, "roll_deg": 0.0})
+    assert calibration.weight_for("yaw_left", 10.0, 0.0) == pytest.approx(0.5)
+    assert calibration.weight_for("yaw_left", 7.5, 1.0) == pytest.approx(0.75)
+    assert calibration.weight_for("yaw_left", 100.0, 0.0) == pytest.approx(1.0)  # out of reach: the most it has
+    assert calibration.weight_for("yaw_left", -5.0, 0.0) == 0.0
+
+
+@pytest.mark.parametrize("name", shipped_strokes())
+def test_shipped_strokes_ship_calibrated(name):
+    stroke = load_stroke(resolve_stroke(name))
+    assert stroke.calibration is not None
+    table = stroke.calibration["turn_deg"]
+    assert set(table) == set(PERTURBATIONS)
+    assert all(row[-1] > 0 for rows in table.values() for row in rows), "each sequence turns its own way at weight 1"
+
+
+@functools.lru_cache(maxsize=None)
+def _effect(stroke_name: str, sequence: str | None) -> dict:
+    return _measure(load_stroke(resolve_stroke(stroke_name)), Run(sequence, 1.0, 0.0))
+
+
+@pytest.mark.parametrize("name", shipped_strokes())
+@pytest.mark.parametrize("sequence", PERTURBATIONS)
+def test_each_sequence_turns_the_body_the_way_its_name_says(name, sequence):
+    axis = {"yaw": "heading", "pitch": "pitch", "roll": "roll"}[sequence.split("_")[0]]
+    sign = 1 if sequence.endswith(("_left", "_up")) else -1
+    change = _effect(name, sequence)[axis] - _effect(name, None)[axis]
+    assert sign * change > 3.0, f"{sequence} moved {axis} by {change:.1f} deg"
+
+
+# ---------------------------------------------------------------- following
+@pytest.mark.parametrize("name", ["breaststroke", "front_crawl"])
+def test_a_calibrated_stroke_closes_on_a_target_to_its_side(name):
+    sim = Simulation(load_stroke(resolve_stroke(name)), target=FixedTarget((0.0, 5.0, -0.3)))
+    sim.run(30.0)
+    assert sim.metrics()["tracking_error_final_m"] < 2.5
+
+
+@functools.lru_cache(maxsize=None)
+def _cross_current(layers: str) -> float:
+    sim = Simulation(load_stroke(resolve_stroke("breaststroke")), fluid=FluidParams(current=(0.0, 0.3, 0.0)), target=LineTarget(0.3), layers=layers)
+    sim.run(60.0)
+    return sim.metrics()["tracking_error_mean_m"]
+
+
+def test_in_a_cross_current_the_basic_stroke_drifts_and_the_per_cycle_layer_holds_on():
+    assert _cross_current("basic") > 1.3 * _cross_current("cycle")
+
+
+def test_in_a_cross_current_the_continuous_layer_tracks_closest():
+    assert _cross_current("full") < _cross_current("cycle")
+
+
+def test_the_swimmer_sinks_less_in_denser_fluid():
+    depths = []
+    for rho in (900.0, 1025.0, 1200.0):
+        sim = Simulation(load_stroke(resolve_stroke("breaststroke")), fluid=FluidParams(density=rho), target=LineTarget(0.3))
+        sim.run(60.0)
+        depths.append(sim.metrics()["mean_depth_m"])
+    assert depths[0] > depths[1] > depths[2]
+
+
+def test_fixed_weights_override_the_policy_every_cycle():
+    sim = Simulation(load_stroke(resolve_stroke("breaststroke")), target=FigureEightTarget(12, 6, 90), fixed_weights={"yaw_left": 0.5})
+    record = sim.run(5.0)
+    expected = np.zeros(len(PERTURBATIONS))
+    expected[PERTURBATIONS.index("yaw_left")] = 0.5
+    np.testing.assert_allclose(record.weights, np.tile(expected, (len(record.time), 1)))
+
+
+def test_a_stroke_without_calibration_says_how_to_get_one():
+    stroke = load_stroke(resolve_stroke("breaststroke"))
+    stroke.calibration = None
+    sim = Simulation(stroke, target=FixedTarget((5.0, 0.0, 0.0)))
+    with pytest.raises(SwimbenchError, match="swimbench calibrate"):
+        sim.run(1.0)
