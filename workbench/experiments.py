@@ -66,8 +66,7 @@ def fig13() -> dict:
         sim = Simulation(stroke, target=FixedTarget((20.0, 0.0, 0.0)), rules=rules)
         record = sim.run(20.0)
         out["runs"][label] = {"time_s": _series(record.time), "pelvis_x_m": _series(record.qpos[:, 0])}
-    gain = out["runs"]["palm rule"]["pelvis_x_m"][-1] / max(1e-9, out["runs"]["no rule"]["pelvis_x_m"][-1])
-    out["forward_ratio"] = round(float(gain), 3)
+    out["forward_m"] = {label: run["pelvis_x_m"][-1] for label, run in out["runs"].items()}
     return out
 
 
