@@ -1,6 +1,6 @@
 """Physics + fluid + control, stepped inside one compiled loop.
 
-The loop calls MuJoCo's C API (mj_step1 / mj_step2) through ctypes from a
+The loop calls MuJoCo's C API (mj_step1 / mj_step2, see sim.mujoco_c) from a
 numba kernel, so no Python runs between physics steps: kinematics at the new
 state, then our fluid and PD forces, then integration.  The kernels hold no
 GIL, which lets a batch of swimmers run on threads, one per core.
@@ -8,39 +8,30 @@ GIL, which lets a batch of swimmers run on threads, one per core.
 
 from __future__ import annotations
 
-import ctypes
 import math
-import os
-import time
 from dataclasses import dataclass, field
 
 import mujoco
 import numba
 import numpy as np
 
-from . import control, fluid, steering
+from . import control, fluid, mujoco_c, steering
 from .metrics import orientation_deg, run_metrics
 from .body import DOFS, SEGMENTS, BodyModel
 from .errors import SwimbenchError
 from .stroke import PERTURBATIONS, Stroke
 from .targets import Target
 
-_LIB = ctypes.CDLL(os.path.join(os.path.dirname(mujoco.__file__), f"libmujoco.so.{mujoco.__version__}"))
-_mj_step1 = _LIB.mj_step1
-_mj_step2 = _LIB.mj_step2
-for _f in (_mj_step1, _mj_step2):
-    _f.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
-    _f.restype = None
-
 MAX_LINEAR_SPEED = 30.0  # m/s: faster than this is a blown-up simulation
 MAX_ANGULAR_SPEED = 300.0  # rad/s
 OK = -1
 
 
-# Not cached: numba cannot cache a function that calls ctypes pointers.
-@numba.njit(nogil=True)
+# The C functions come in as arguments: numba caches no function that holds
+# ctypes pointers as globals.
+@numba.njit(cache=True, nogil=True)
 def _advance(
-    mptr, dptr, nsteps, dt, t0, period, weights, tow_speed,
+    step1, step2, mptr, dptr, nsteps, dt, t0, period, weights, tow_speed,
     qpos, qvel, qfrc, xfrc, xpos, xmat, xipos, cvel, subtree_com, geom_xpos, xaxis,
     tracks, pd, fl, steer, sub_frac, q_des, follow,
     seg_geom, record_every, step_index, rec, rec_cursor,
@@ -57,7 +48,7 @@ def _advance(
     for k in range(nsteps):
         if tow_speed >= 0.0:
             qvel[0] = tow_speed
-        _mj_step1(mptr, dptr)
+        step1(mptr, dptr)
         now = t0 + k * dt
         control.desired_pose(nkeys, kphase, kvalue, ktan, kinterp, kcyclic, weights, now / period, lower, upper, q_des)
         fluid.fluid_forces(
@@ -70,7 +61,7 @@ def _advance(
                 fluid.relative_velocity(cvel, hand_body[h], subtree_com[root], xipos[hand_body[h]], params, prims, follow, hand_vel[h])
             steering.continuous_rules(q_des, qpos, xmat, xaxis, hand_vel, direction, rules, hand_body, pron_joint, pron_qpos, pron_dof, elbow_dof, palm, lower, upper)
         control.pd_torques(qpos, q_des, kind, qadr, vadr, first, kp, tmax, axis, qfrc)
-        _mj_step2(mptr, dptr)
+        step2(mptr, dptr)
         for i in range(qvel.shape[0]):
             limit = MAX_LINEAR_SPEED if i < 3 else MAX_ANGULAR_SPEED
             if not (abs(qvel[i]) < limit):
@@ -278,7 +269,7 @@ class Simulation:
         state, tracks, pdt, fl, steer = self._kernel_args()
         rec_arrays = (rec.time, rec.qpos, rec.qvel, rec.segment_pos, rec.root_mat, rec.segment_force)
         result = _advance(
-            self.model._address, self.data._address, nsteps, self.timestep, self.time, self.stroke.period_s,
+            mujoco_c.mj_step1, mujoco_c.mj_step2, self.model._address, self.data._address, nsteps, self.timestep, self.time, self.stroke.period_s,
             self.weights, tow_speed, *state, tracks, pdt, fl, steer, self.sub_frac, self.q_des, self.follow,
             self.body.geom_ids, self.record_every, self.steps, rec_arrays, cursor,
         )  # fmt: skip

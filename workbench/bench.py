@@ -2,30 +2,23 @@
 
 from __future__ import annotations
 
-import ctypes
-import os
 import time
 
 import mujoco
 import numba
 import numpy as np
 
+from sim import mujoco_c
 from sim.simulation import Simulation
 from sim.stroke import load_stroke, resolve_stroke
 
-_LIB = ctypes.CDLL(os.path.join(os.path.dirname(mujoco.__file__), f"libmujoco.so.{mujoco.__version__}"))
-_mj_step = _LIB.mj_step
-_mj_step.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
-_mj_step.restype = None
-
-
-@numba.njit(nogil=True)
-def _replay(mptr, dptr, qfrc_seq, xfrc_seq, qfrc, xfrc):
+@numba.njit(cache=True, nogil=True)
+def _replay(step, mptr, dptr, qfrc_seq, xfrc_seq, qfrc, xfrc):
     """Bare mj_step driven by recorded applied forces: the same motion, none of our code."""
     for k in range(qfrc_seq.shape[0]):
         qfrc[:] = qfrc_seq[k]
         xfrc[:, :] = xfrc_seq[k]
-        _mj_step(mptr, dptr)
+        step(mptr, dptr)
 
 
 def _best_of(repeats: int, run) -> float:
@@ -64,7 +57,7 @@ def bench(stroke: str = "breaststroke", seconds: float = 4.0, repeats: int = 3) 
         mujoco.mj_resetData(sim.model, bare_data)
         bare_data.qpos[:] = start_qpos
         bare_data.qvel[:] = start_qvel
-        _replay(sim.model._address, bare_data._address, qfrc_seq, xfrc_seq, bare_data.qfrc_applied, bare_data.xfrc_applied)
+        _replay(mujoco_c.mj_step, sim.model._address, bare_data._address, qfrc_seq, xfrc_seq, bare_data.qfrc_applied, bare_data.xfrc_applied)
 
     bare()  # compile
     drift = float(np.max(np.abs(bare_data.qpos - sim.data.qpos)))
