@@ -325,5 +325,3 @@ class BodyModel:
         """MuJoCo geom id of each segment's box, in SEGMENTS order."""
         return np.array([self.model.geom(s.name).id for s in SEGMENTS], dtype=np.int64)
 
-    def body_id(self, name: str) -> int:
-        return self.model.body(name).id

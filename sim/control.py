@@ -2,7 +2,7 @@
 
 A stroke's basic tracks and its six perturbation sequences are packed into
 one table of tracks, ``(1 + 6, ndof, max_keys)``: row 0 is the basic stroke,
-rows 1..6 the perturbations in ``PERTURBATIONS`` order.  The desired pose is
+rows 1..6 the perturbations in ``sim.stroke.PERTURBATIONS`` order.  The desired pose is
 ``basic(phase) + sum_i w_i * perturbation_i(phase)``, clamped to the joint
 limits.  The kernel evaluates keys exactly as ``sim.stroke.Track.evaluate``
 does (tests hold them to 1e-12).
@@ -18,7 +18,6 @@ import numpy as np
 
 from .body import DOFS, JOINTS
 
-from .stroke import PERTURBATIONS
 INTERP_CODES = {"step": 0, "linear": 1, "smooth": 2}
 STEP, LINEAR, SMOOTH = 0, 1, 2
 DOF_INDEX = {d.name: i for i, d in enumerate(DOFS)}

@@ -51,12 +51,6 @@ def quaternion_of(r: np.ndarray) -> np.ndarray:
     return q
 
 
-def swimmer_angles(root_mat: np.ndarray, r0: np.ndarray) -> tuple[float, float, float]:
-    """Heading, pitch, roll (radians) of one pelvis frame (9,) relative to r0."""
-    s = root_mat.reshape(3, 3) @ r0.T
-    return math.atan2(s[1, 0], s[0, 0]), math.asin(max(-1.0, min(1.0, s[2, 0]))), math.atan2(-s[2, 1], s[2, 2])
-
-
 @dataclass(frozen=True)
 class Calibration:
     """Per-cycle change of each sequence's axis against its weight, at several speeds.
