@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import os
 import time
+from concurrent.futures import ThreadPoolExecutor
 
 import mujoco
 import numba
@@ -30,7 +32,7 @@ def _best_of(repeats: int, run) -> float:
     return best
 
 
-def bench(stroke: str = "breaststroke", seconds: float = 4.0, repeats: int = 3) -> dict:
+def bench(stroke: str = "breaststroke", seconds: float = 4.0, repeats: int = 7) -> dict:
     """Full closed-loop step, bare step on the recorded motion, their ratio."""
     sim = Simulation(load_stroke(resolve_stroke(stroke)))
     nsteps = int(round(seconds / sim.timestep))
@@ -62,6 +64,7 @@ def bench(stroke: str = "breaststroke", seconds: float = 4.0, repeats: int = 3) 
     bare()  # compile
     drift = float(np.max(np.abs(bare_data.qpos - sim.data.qpos)))
     bare_s = _best_of(repeats, bare)
+    batch = _batch_throughput(stroke, seconds)
     return {
         "stroke": stroke,
         "steps": nsteps,
@@ -71,4 +74,21 @@ def bench(stroke: str = "breaststroke", seconds: float = 4.0, repeats: int = 3) 
         "overhead_ratio": full_s / bare_s,
         "realtime_factor": nsteps * sim.timestep / full_s,
         "replay_max_qpos_difference": drift,
+        **batch,
     }
+
+
+def _batch_throughput(stroke: str, seconds: float, nsim: int = 8) -> dict:
+    """Simulated seconds per wall second for a batch of swimmers on threads, one per core."""
+    strokes = [load_stroke(resolve_stroke(stroke)) for _ in range(nsim)]
+
+    def run(workers: int) -> float:
+        sims = [Simulation(s) for s in strokes]
+        start = time.perf_counter()
+        with ThreadPoolExecutor(max_workers=workers) as pool:
+            list(pool.map(lambda sim: sim.run(seconds), sims))
+        return nsim * seconds / (time.perf_counter() - start)
+
+    cores = os.cpu_count() or 1
+    one, all_cores = run(1), run(cores)
+    return {"batch_simulations": nsim, "batch_threads": cores, "batch_realtime_factor": all_cores, "batch_speedup": all_cores / one}
