@@ -40,11 +40,11 @@ def _advance(
     nkeys, kphase, kvalue, ktan, kinterp, kcyclic = tracks
     kind, qadr, vadr, first, kp, tmax, axis, lower, upper = pd
     seg_body, face_seg, face_c, face_n, face_f, face_a, ell_c, ell_s, vol, cl, cd, tstep, params, prims = fl
-    rules, target, has_target, forward, hand_body, pron_joint, pron_qpos, pron_dof, elbow_dof, palm = steer
+    rules, target, target_vel, hand_body, pron_joint, pron_qpos, pron_dof, elbow_dof, palm = steer
     rec_t, rec_qpos, rec_qvel, rec_geom, rec_root, rec_frc = rec
     root = seg_body[0]
     hand_vel = np.zeros((2, 3))
-    direction = np.zeros(3)
+    wanted = np.zeros(3)
     for k in range(nsteps):
         if tow_speed >= 0.0:
             qvel[0] = tow_speed
@@ -56,10 +56,10 @@ def _advance(
             ell_c, ell_s, vol, cl, cd, tstep, params, prims, xfrc, sub_frac, follow,
         )  # fmt: skip
         if rules[0] > 0.0 or rules[2] > 0.0:
-            steering.desired_direction(xmat, subtree_com, root, target, has_target, forward, direction)
+            steering.wanted_force(cvel, xpos, subtree_com, root, target, target_vel, wanted)
             for h in range(2):
                 fluid.relative_velocity(cvel, hand_body[h], subtree_com[root], xipos[hand_body[h]], params, prims, follow, hand_vel[h])
-            steering.continuous_rules(q_des, qpos, xmat, xaxis, hand_vel, direction, rules, hand_body, pron_joint, pron_qpos, pron_dof, elbow_dof, palm, lower, upper)
+            steering.continuous_rules(q_des, qpos, xmat, xaxis, hand_vel, wanted, rules, hand_body, pron_joint, pron_qpos, pron_dof, elbow_dof, palm, lower, upper)
         control.pd_torques(qpos, q_des, kind, qadr, vadr, first, kp, tmax, axis, qfrc)
         step2(mptr, dptr)
         for i in range(qvel.shape[0]):
@@ -145,6 +145,7 @@ class Simulation:
         self.sub_frac = np.zeros(len(SEGMENTS))
         self.follow = np.zeros(3)
         self.target_pos = np.zeros(3)
+        self.target_vel = np.zeros(3)
         self.set_stroke(self.stroke)
         self.reset()
 
@@ -230,7 +231,7 @@ class Simulation:
             g.ellipsoid_center, g.ellipsoid_semi, g.volume,
             fluid.CL_TABLE, fluid.CD_TABLE, fluid.TABLE_STEP_RAD, self.fluid_params, self.primitives,
         )  # fmt: skip
-        steer = (self.rule_params(), self.target_pos, self.target is not None, self.r0[0].copy(),
+        steer = (self.rule_params(), self.target_pos, self.target_vel,
                  h.hand_body, h.pron_joint, h.pron_qpos, h.pron_dof, h.elbow_dof, h.palm)  # fmt: skip
         state = (d.qpos, d.qvel, d.qfrc_applied, d.xfrc_applied, d.xpos, d.xmat, d.xipos, d.cvel, d.subtree_com, d.geom_xpos, d.xaxis)
         return state, tracks, pdt, fl, steer
@@ -263,6 +264,8 @@ class Simulation:
     def _advance_chunk(self, nsteps: int, tow_speed: float) -> None:
         if self.target is not None:
             self.target_pos[:] = self.target.position(self.time)
+            h = 0.05
+            self.target_vel[:] = (self.target.position(self.time + h) - self.target.position(max(0.0, self.time - h))) / (self.time + h - max(0.0, self.time - h))
         nrec = (self.steps + nsteps) // self.record_every - self.steps // self.record_every
         rec = self._new_record(nrec)
         cursor = np.zeros(1, dtype=np.int64)

@@ -16,6 +16,7 @@ import mujoco
 import numba
 import numpy as np
 
+from . import fluid
 from .body import DOF_NAMES, SIDES
 from .errors import SwimbenchError
 from .stroke import PERTURBATIONS
@@ -34,6 +35,8 @@ RULES = ("palm", "reach")
 REACH_RANGE_RAD = math.radians(30.0)
 MAX_PALM_TURN_RAD = math.radians(60.0)
 ATTITUDE_GAIN = 0.5
+CLOSE_IN_S = 3.0  # the continuous layer wants to close the gap to the target in this time
+CLOSING_SPEED_SCALE = 0.2  # m/s of missing closing speed that makes the rules act fully
 MIN_HAND_SPEED = 0.1  # m/s: slower than this a hand's flow direction means little
 
 
@@ -169,17 +172,27 @@ class HandTables:
 
 
 @numba.njit(cache=True, nogil=True)
-def desired_direction(xmat, subtree_com, root, target, has_target, forward, out):
-    """Unit vector from the swimmer toward its target, or its forward axis."""
-    if has_target:
-        for r in range(3):
-            out[r] = target[r] - subtree_com[root, r]
-    else:
-        for r in range(3):
-            out[r] = xmat[root, 3 * r] * forward[0] + xmat[root, 3 * r + 1] * forward[1] + xmat[root, 3 * r + 2] * forward[2]
-    norm = math.sqrt(out[0] * out[0] + out[1] * out[1] + out[2] * out[2])
-    if norm > 1e-9:
-        out /= norm
+def wanted_force(cvel, xpos, subtree_com, root, target, target_vel, out):
+    """The force the swimmer wants: toward the target, scaled by how much more
+    closing speed it needs (+1 push on, -1 brake).
+
+    It wants to close the gap in CLOSE_IN_S; faster than that, less force is
+    wanted and the rules hold back, so a swimmer quicker than its target does
+    not overshoot.
+    """
+    vx, vy, vz = fluid._point_velocity(cvel, root, subtree_com[root], xpos[root])
+    dist = 0.0
+    for r in range(3):
+        out[r] = target[r] - xpos[root, r]
+        dist += out[r] * out[r]
+    dist = math.sqrt(dist)
+    if dist < 1e-9:
+        out[:] = 0.0
+        return
+    out /= dist
+    closing = (vx - target_vel[0]) * out[0] + (vy - target_vel[1]) * out[1] + (vz - target_vel[2]) * out[2]
+    want = min(1.0, max(-1.0, (dist / CLOSE_IN_S - closing) / CLOSING_SPEED_SCALE))
+    out *= want
 
 
 @numba.njit(cache=True, nogil=True)
@@ -192,14 +205,15 @@ def _signed_angle(n, u, a):
 
 
 @numba.njit(cache=True, nogil=True)
-def continuous_rules(q_des, qpos, xmat, xaxis, hand_vel_rel, direction, rules, hands_body, pron_joint, pron_qpos, pron_dof, elbow_dof, palm, lower, upper):
+def continuous_rules(q_des, qpos, xmat, xaxis, hand_vel_rel, wanted, rules, hands_body, pron_joint, pron_qpos, pron_dof, elbow_dof, palm, lower, upper):
     """Palm orientation and arm reach (paper 4.4) from each hand's flow.
 
-    A hand whose drag would push toward `direction` (its flow-relative velocity
-    points away from it) should push harder: the palm turns to face its flow
-    and the elbow opens; a hand whose drag would hold the swimmer back slices
-    (palm edge-on) and tucks in.  rules = [palm on, palm strength, reach on,
-    reach strength]; hand_vel_rel is (2, 3).
+    `wanted` is the force the swimmer wants (`wanted_force`: a direction
+    scaled by -1..1).  A hand whose drag would give it (its flow-relative
+    velocity points against it) pushes harder: the palm turns to face its flow
+    and the elbow opens; a hand whose drag would oppose it slices (palm
+    edge-on) and tucks in.  rules = [palm on, palm strength, reach on, reach
+    strength]; hand_vel_rel is (2, 3).
     """
     n = np.empty(3)
     u = np.empty(3)
@@ -209,7 +223,7 @@ def continuous_rules(q_des, qpos, xmat, xaxis, hand_vel_rel, direction, rules, h
         if speed < MIN_HAND_SPEED:
             continue
         vx, vy, vz = vx / speed, vy / speed, vz / speed
-        helps = -(vx * direction[0] + vy * direction[1] + vz * direction[2])  # -1..1
+        helps = -(vx * wanted[0] + vy * wanted[1] + vz * wanted[2])  # -1..1
         if rules[2] > 0.0:
             e = elbow_dof[h]
             q_des[e] = min(upper[e], max(lower[e], q_des[e] - rules[3] * helps * REACH_RANGE_RAD))
@@ -238,5 +252,5 @@ def continuous_rules(q_des, qpos, xmat, xaxis, hand_vel_rel, direction, rules, h
         turn = min(MAX_PALM_TURN_RAD, max(-MAX_PALM_TURN_RAD, turn))
         blend = min(1.0, rules[1] * abs(helps))
         d = pron_dof[h]
-        wanted = qpos[pron_qpos[h]] + turn
-        q_des[d] = min(upper[d], max(lower[d], (1.0 - blend) * q_des[d] + blend * wanted))
+        goal = qpos[pron_qpos[h]] + turn
+        q_des[d] = min(upper[d], max(lower[d], (1.0 - blend) * q_des[d] + blend * goal))
