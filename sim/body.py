@@ -272,6 +272,10 @@ def build_spec(timestep: float = 0.002) -> mujoco.MjSpec:
     spec.option.viscosity = 0.0
     spec.visual.global_.offwidth = 1920
     spec.visual.global_.offheight = 1080
+    spec.visual.quality.offsamples = 0  # no multisampling: software rendering stays above 30 fps
+    spec.visual.headlight.ambient = [0.45, 0.45, 0.45]
+    spec.visual.headlight.diffuse = [0.6, 0.6, 0.6]
+    spec.worldbody.add_light(pos=[0, 0, 6], dir=[0, 0, -1], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL, diffuse=[0.5, 0.5, 0.5], castshadow=False)
     bodies = {None: spec.worldbody}
     joint_of = {j.segment: j for j in JOINTS}
     for seg in SEGMENTS:
@@ -293,7 +297,7 @@ def build_spec(timestep: float = 0.002) -> mujoco.MjSpec:
                     limited=mujoco.mjtLimited.mjLIMITED_TRUE,
                     range=[dof.lower_deg, dof.upper_deg],  # MjSpec angles are degrees
                 )
-        rgba = [0.9, 0.7, 0.55, 1] if seg.name in ("head", "hand_l", "hand_r") else [0.2, 0.45, 0.8, 1]
+        rgba = [0.15, 0.15, 0.2, 1] if seg.name == "pelvis" else [0.93, 0.72, 0.58, 1]  # swimsuit, skin
         body.add_geom(
             name=seg.name,
             type=mujoco.mjtGeom.mjGEOM_BOX,

@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import mujoco
 import numba
 import numpy as np
 
@@ -253,3 +254,29 @@ def pd_torques(qpos, q_des, kind, qpos_adr, dof_adr, first_dof, kp, max_torque, 
         qfrc[v] = scale * ex
         qfrc[v + 1] = scale * ey
         qfrc[v + 2] = scale * ez
+
+
+def dof_angles(model, qpos: np.ndarray) -> np.ndarray:
+    """Each DOF's angle (radians) in qpos rows (N, nq) -> (N, D).
+
+    Hinges are read directly.  A ball joint's three DOFs are read as its
+    rotation vector's components along their axes: exact for one DOF at a
+    time, an approximation when the three combine.
+    """
+    qpos = np.atleast_2d(qpos)
+    out = np.zeros((len(qpos), len(DOFS)))
+    for joint in JOINTS:
+        if joint.kind == "free":
+            continue
+        if joint.kind == "hinge":
+            for dof in joint.dofs:
+                out[:, DOF_INDEX[dof.name]] = qpos[:, model.joint(dof.name).qposadr[0]]
+            continue
+        adr = model.joint(joint.name).qposadr[0]
+        axes = np.array([d.axis for d in joint.dofs])
+        first = DOF_INDEX[joint.dofs[0].name]
+        v = np.zeros(3)
+        for i, q in enumerate(qpos[:, adr : adr + 4]):
+            mujoco.mju_quat2Vel(v, q, 1.0)
+            out[i, first : first + 3] = axes @ v
+    return out

@@ -1,6 +1,13 @@
-"""Shared fixtures: a run of each shipped stroke is simulated once per session."""
+"""Shared fixtures: a run of each shipped stroke is simulated once per session.
+
+Qt tests draw offscreen and MuJoCo renders through EGL, so the suite needs no display.
+"""
 
 import functools
+import os
+
+os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
+os.environ.setdefault("MUJOCO_GL", "egl")
 
 import pytest
 

@@ -159,6 +159,24 @@ def cmd_reproduce(args) -> dict:
     return reproduce(names, args.out, progress=lambda done, total: print(f"swimbench reproduce: {done}/{total} figures", file=sys.stderr))
 
 
+def _size(text: str) -> tuple[int, int]:
+    width, sep, height = text.partition("x")
+    try:
+        size = (int(width), int(height))
+    except ValueError:
+        size = (0, 0)
+    if not sep or min(size) < 64:
+        raise argparse.ArgumentTypeError(f"expected WxH in pixels, at least 64x64, got {text!r}")
+    return size
+
+
+def cmd_screenshot(args) -> dict:
+    from workbench.ui.app import screenshot
+
+    out = screenshot(args.out, stroke=args.stroke, seconds=args.seconds, size=args.size)
+    return {"screenshot": str(out), "stroke": args.stroke, "seconds": args.seconds, "size": list(args.size)}
+
+
 def cmd_bench(args) -> dict:
     from workbench.bench import bench
 
@@ -204,6 +222,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", metavar="PATH", default="-")
     p.set_defaults(run=cmd_reproduce)
 
+    p = sub.add_parser("open", help="open a stroke in the workbench")
+    p.add_argument("file", metavar="FILE")
+
+    p = sub.add_parser("screenshot", help="render the whole workbench window offscreen to a PNG")
+    p.add_argument("--out", metavar="PNG", required=True)
+    p.add_argument("--stroke", default="breaststroke")
+    p.add_argument("--seconds", type=_non_negative, default=5.0, help="simulated seconds before the shot")
+    p.add_argument("--size", type=_size, default=(1400, 900), metavar="WxH")
+    p.add_argument("--json", metavar="PATH", default="-")
+    p.set_defaults(run=cmd_screenshot)
+
     p = sub.add_parser("bench", help="time the closed loop against a bare MuJoCo step")
     p.add_argument("--stroke", default="breaststroke")
     p.add_argument("--seconds", type=_positive, default=4.0)
@@ -215,17 +244,20 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
-    if args.command is None:
-        parser.print_help()
-        return 0
+    prefix = f"swimbench {args.command}" if args.command else "swimbench"
     try:
+        if args.command in (None, "open"):
+            from sim.stroke import resolve_stroke
+            from workbench.ui.app import run
+
+            return run(str(resolve_stroke(args.file)) if args.command == "open" else None)
         result = args.run(args)
         _write_json(result, args.json)
     except SwimbenchError as e:
-        print(f"swimbench {args.command}: {e}", file=sys.stderr)
+        print(f"{prefix}: {e}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print(f"swimbench {args.command}: interrupted", file=sys.stderr)
+        print(f"{prefix}: interrupted", file=sys.stderr)
         return 130
     return 1 if result.get("diverged") else 0
 

@@ -1,0 +1,107 @@
+"""A live simulation of the open stroke: what the workbench's simulation view shows.
+
+Plain Python (no Qt): the GUI's timer calls `advance`; every edit of the
+document reaches the running simulation at once, since the session listens
+to the document.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from sim.body import HEAD, SEGMENT_NAMES
+from sim.fluid import FluidParams
+from sim.metrics import orientation_deg
+from sim.simulation import Simulation
+from sim.targets import FigureEightTarget, Target
+
+from .document import Document
+
+SPEEDS = {"real time": 1.0, "2x": 2.0, "as fast as possible": math.inf}
+MAX_STEP_WALL_S = 0.05  # as fast as possible still hands control back to the GUI this often
+
+
+@dataclass
+class Hud:
+    """The heads-up line: what a user watches while the swimmer swims."""
+
+    time_s: float
+    speed_mps: float
+    depth_m: float
+    cycle: int
+    heading_deg: float
+    tracking_error_m: float | None
+
+    def line(self) -> str:
+        error = "-" if self.tracking_error_m is None else f"{self.tracking_error_m:.2f} m"
+        return (f"t {self.time_s:6.1f} s   speed {self.speed_mps:4.2f} m/s   depth {self.depth_m:4.2f} m   "
+                f"cycle {self.cycle:3d}   heading {self.heading_deg:6.1f} deg   tracking error {error}")  # fmt: skip
+
+
+class Session:
+    """The document's stroke, swimming."""
+
+    def __init__(self, document: Document, target: Target | None = None, fluid: FluidParams | None = None) -> None:
+        self.document = document
+        self.fluid = fluid or FluidParams()
+        self.target = target if target is not None else FigureEightTarget(12.0, 6.0, 90.0)
+        self.torso_boost_l = 3.0
+        self.speed = 1.0
+        self.playing = True
+        self.sim = self._new_simulation()
+        document.subscribe(self._document_changed)
+
+    def _new_simulation(self) -> Simulation:
+        return Simulation(self.document.stroke.copy(), fluid=self.fluid, target=self.target, torso_boost_l=self.torso_boost_l)
+
+    def _document_changed(self, document: Document) -> None:
+        self.sim.set_stroke(document.stroke.copy())
+
+    def reset(self, torso_boost_l: float | None = None) -> None:
+        """Back to rest with the current stroke, fluid and target (and body, if the boost changes)."""
+        if torso_boost_l is not None:
+            self.torso_boost_l = torso_boost_l
+        layers, rules = (self.sim.layers, self.sim.rules) if hasattr(self, "sim") else ("full", None)
+        self.sim = self._new_simulation()
+        self.sim.layers = layers
+        if rules is not None:
+            self.sim.rules = rules
+
+    def set_target(self, target: Target | None) -> None:
+        self.target = target
+        self.sim.target = target
+
+    def advance(self, wall_seconds: float) -> bool:
+        """Simulate what `wall_seconds` of the chosen speed asks for; False once it diverged."""
+        if not self.playing or self.sim.divergence is not None:
+            return self.sim.divergence is None
+        if math.isinf(self.speed):
+            deadline = time.perf_counter() + MAX_STEP_WALL_S
+            while time.perf_counter() < deadline and self.sim.advance(25):
+                pass
+            return self.sim.divergence is None
+        return self.sim.advance(max(1, int(round(wall_seconds * self.speed / self.sim.timestep))))
+
+    def step(self) -> None:
+        """One stroke cycle's worth of 1/50 s, for stepping while paused."""
+        self.sim.advance(max(1, int(round(0.02 / self.sim.timestep))))
+
+    def hud(self) -> Hud:
+        sim = self.sim
+        data = sim.data
+        root = sim.body.body_ids[0]
+        velocity = data.qvel[0:2]
+        heading, _, _ = orientation_deg(data.xmat[root][None], sim.r0)
+        head = data.geom_xpos[sim.body.geom_ids[SEGMENT_NAMES.index(HEAD)]]
+        error = None
+        if sim.target is not None:
+            error = float(np.linalg.norm(head - sim.target.position(sim.time)))
+        return Hud(sim.time, float(np.linalg.norm(velocity)), float(-data.qpos[2]), int(sim.time / sim.stroke.period_s), float(heading[0]), error)
+
+    def phase(self) -> float:
+        """Where in its cycle the swimmer is (0..1): the timeline's playhead."""
+        return (self.sim.time / self.sim.stroke.period_s) % 1.0
