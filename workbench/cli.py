@@ -5,8 +5,12 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 import time
+
+# MuJoCo picks its GL backend when first imported: the workbench renders offscreen.
+os.environ.setdefault("MUJOCO_GL", "egl")
 
 from sim.errors import SwimbenchError
 
@@ -180,7 +184,12 @@ def cmd_screenshot(args) -> dict:
 def cmd_bench(args) -> dict:
     from workbench.bench import bench
 
-    return bench(args.stroke, seconds=args.seconds)
+    result = bench(args.stroke, seconds=args.seconds)
+    if args.gui:
+        from workbench.ui.app import benchmark
+
+        result.update(benchmark(stroke=args.stroke))
+    return result
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -236,6 +245,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("bench", help="time the closed loop against a bare MuJoCo step")
     p.add_argument("--stroke", default="breaststroke")
     p.add_argument("--seconds", type=_positive, default=4.0)
+    p.add_argument("--gui", action="store_true", help="also time the workbench window: frames per second and real-time factor")
     p.add_argument("--json", metavar="PATH", default="-")
     p.set_defaults(run=cmd_bench)
     return parser

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sim.body import HEAD, SEGMENT_NAMES
+from sim.errors import SwimbenchError
 from sim.fluid import FluidParams
 from sim.metrics import orientation_deg
 from sim.simulation import Simulation
@@ -52,6 +53,7 @@ class Session:
         self.torso_boost_l = 3.0
         self.speed = 1.0
         self.playing = True
+        self.notice = ""
         self.sim = self._new_simulation()
         document.subscribe(self._document_changed)
 
@@ -65,6 +67,7 @@ class Session:
         """Back to rest with the current stroke, fluid and target (and body, if the boost changes)."""
         if torso_boost_l is not None:
             self.torso_boost_l = torso_boost_l
+        self.notice = ""
         layers, rules = (self.sim.layers, self.sim.rules) if hasattr(self, "sim") else ("full", None)
         self.sim = self._new_simulation()
         self.sim.layers = layers
@@ -79,12 +82,17 @@ class Session:
         """Simulate what `wall_seconds` of the chosen speed asks for; False once it diverged."""
         if not self.playing or self.sim.divergence is not None:
             return self.sim.divergence is None
-        if math.isinf(self.speed):
-            deadline = time.perf_counter() + MAX_STEP_WALL_S
-            while time.perf_counter() < deadline and self.sim.advance(25):
-                pass
-            return self.sim.divergence is None
-        return self.sim.advance(max(1, int(round(wall_seconds * self.speed / self.sim.timestep))))
+        try:
+            if math.isinf(self.speed):
+                deadline = time.perf_counter() + MAX_STEP_WALL_S
+                while time.perf_counter() < deadline and self.sim.advance(25):
+                    pass
+                return self.sim.divergence is None
+            return self.sim.advance(max(1, int(round(wall_seconds * self.speed / self.sim.timestep))))
+        except SwimbenchError as e:  # an uncalibrated stroke cannot steer: swim it plain, and say so
+            self.notice = f"{e}; swimming the basic stroke"
+            self.sim.layers = "basic"
+            return True
 
     def step(self) -> None:
         """One stroke cycle's worth of 1/50 s, for stepping while paused."""

@@ -1,0 +1,95 @@
+"""The workbench window, offscreen: it swims, edits reach the swimmer, files round-trip, the target drags."""
+
+import numpy as np
+import pytest
+from PyQt5.QtCore import QPoint, Qt
+from PyQt5.QtWidgets import QMessageBox
+
+from qt_input import drag
+from sim.stroke import load_stroke, resolve_stroke
+from sim.targets import InteractiveTarget
+from workbench.document import Document, SetKey
+from workbench.ui.main_window import MainWindow
+from workbench.ui.timeline import DocumentCommand
+
+
+@pytest.fixture
+def window(qtbot, tmp_path, monkeypatch):
+    monkeypatch.setattr("workbench.ui.main_window.autosave_path", lambda: tmp_path / "autosave.stroke.json")
+    w = MainWindow(Document.open(resolve_stroke("breaststroke")))
+    w.settings.clear()
+    w.questions = []
+
+    def answer(title, text, buttons):
+        w.questions.append((title, text))
+        return QMessageBox.Discard if buttons & QMessageBox.Discard else QMessageBox.No
+
+    w.ask = answer
+    qtbot.addWidget(w)
+    w.show()
+    yield w
+    w.timer.stop()
+
+
+def test_the_default_stroke_swims(window, qtbot):
+    assert window.document.stroke.name == "breaststroke"
+    qtbot.waitUntil(lambda: window.session.sim.time > 0.5, timeout=20000)
+    assert "tracking error" in window.hud.text()
+
+
+def test_an_edit_reaches_the_running_simulation_and_undoes(window, qtbot):
+    window.undo_stack.push(DocumentCommand(window.document, SetKey("basic", "neck_twist", 0.5, 33.0)))
+    assert window.session.sim.stroke.basic["neck_twist"].evaluate(0.5) == pytest.approx(33.0)
+    assert window.windowTitle().startswith("breaststroke.stroke.json *")
+    qtbot.keyClick(window, Qt.Key_Z, Qt.ControlModifier)
+    assert "neck_twist" not in window.session.sim.stroke.basic
+    qtbot.keyClick(window, Qt.Key_Z, Qt.ControlModifier | Qt.ShiftModifier)
+    assert "neck_twist" in window.session.sim.stroke.basic
+
+
+def test_save_reopen_and_compare(window, tmp_path):
+    window.undo_stack.push(DocumentCommand(window.document, SetKey("basic", "knee_l_flex", 0.95, 12.0)))
+    path = tmp_path / "mine.stroke.json"
+    assert window._save_to(path)
+    assert not window.document.modified
+    assert window.open_path(path)
+    assert window.document.stroke == load_stroke(path)
+    assert window.document.stroke.basic["knee_l_flex"].evaluate(0.95) == pytest.approx(12.0)
+
+
+def test_a_malformed_file_gets_a_dialog_and_the_document_stays(window, tmp_path):
+    before = window.document
+    bad = tmp_path / "bad.stroke.json"
+    bad.write_text('{"format": "swimbench.stroke", "version": 1, "name": "x", "angles": "degrees", "period_s": -1, "basic": {}}')
+    assert not window.open_path(bad)
+    assert window.document is before
+    title, text = window.questions[-1]
+    assert "Cannot open" in title and "period_s" in text
+
+
+def test_unsaved_changes_are_asked_about(window):
+    window.undo_stack.push(DocumentCommand(window.document, SetKey("basic", "knee_l_flex", 0.95, 12.0)))
+    window.new_stroke()
+    assert any("Unsaved" in q[0] for q in window.questions)
+    assert window.document.stroke.name == "untitled"
+
+
+def test_dragging_on_the_water_moves_the_target(window, qtbot):
+    view = window.view
+    window.session.playing = False
+    view.refresh()
+    start = QPoint(view.width() // 2, int(view.height() * 0.7))
+    end = QPoint(view.width() // 2 + 80, int(view.height() * 0.75))
+    drag(qtbot, view, start, end, Qt.ControlModifier)
+    target = window.session.sim.target
+    assert isinstance(target, InteractiveTarget)
+    expected = view.scene.world_point_on_surface(end.x(), end.y())
+    np.testing.assert_allclose(target.position(0.0)[:2], expected[:2], atol=1e-6)
+
+
+def test_the_view_shows_a_frame_that_is_not_blank(window, qtbot):
+    window.tick()
+    frame = window.view.frame
+    assert frame is not None and frame.std() > 5.0
+    image = window.grab().toImage()
+    assert image.width() > 500 and image.height() > 400

@@ -1,0 +1,331 @@
+"""The timeline editor, driven as a user drives it: mouse and keys in, the stroke document out."""
+
+import pytest
+
+from PyQt5.QtCore import QPoint, QPointF, Qt
+from PyQt5.QtGui import QColor
+from PyQt5.QtWidgets import QUndoStack
+
+from sim.body import JOINTS
+from sim.stroke import TrackSet, load_stroke, resolve_stroke
+from workbench.document import DeleteKeys, Document, SetKey
+from qt_input import drag, mouse_move
+from workbench.ui.timeline import CURVE_COLORS, PLAYHEAD_COLOR, SELECTED_COLOR, DocumentCommand, TimelineEditor
+
+
+@pytest.fixture
+def doc():
+    return Document(load_stroke(resolve_stroke("breaststroke")))
+
+
+@pytest.fixture
+def stack():
+    return QUndoStack()
+
+
+@pytest.fixture
+def editor(qtbot, doc, stack):
+    widget = TimelineEditor(doc, stack)
+    qtbot.addWidget(widget)
+    widget.resize(1200, 900)
+    widget.show()
+    qtbot.waitExposed(widget)
+    widget.activateWindow()
+    qtbot.waitUntil(widget.isActiveWindow)  # the editor's shortcuts need an active window
+    return widget
+
+
+def phases(doc, dof, sequence="basic"):
+    tracks = doc.stroke.basic if sequence == "basic" else doc.stroke.perturbations[sequence]
+    return [k.phase for k in tracks[dof].keys] if dof in tracks else []
+
+
+def value_at(doc, dof, phase):
+    return next(k.value for k in doc.stroke.basic[dof].keys if abs(k.phase - phase) < 1e-9)
+
+
+def key_pos(editor, dof, phase):
+    point = editor.dope_sheet.key_point(dof, phase)
+    assert point is not None, f"{dof} is not on screen"
+    return point
+
+
+def has_color_near(widget, point, color, tolerance=40, radius=2):
+    image = widget.grab().toImage()
+    for dx in range(-radius, radius + 1):
+        for dy in range(-radius, radius + 1):
+            pixel = QColor(image.pixel(point.x() + dx, point.y() + dy))
+            if max(abs(pixel.red() - color.red()), abs(pixel.green() - color.green()), abs(pixel.blue() - color.blue())) <= tolerance:
+                return True
+    return False
+
+
+# ------------------------------------------------------------------ the tree
+
+
+def test_the_tree_groups_dofs_by_joint_and_marks_keyed_ones(editor):
+    tree = editor.tree
+    groups = [tree.topLevelItem(i) for i in range(tree.topLevelItemCount())]
+    expected = [j for j in JOINTS if j.dofs]
+    assert [g.text(0) for g in groups] == [j.name for j in expected]
+    for group, joint in zip(groups, expected):
+        assert [group.child(i).text(0) for i in range(group.childCount())] == [d.name for d in joint.dofs]
+    assert tree.item("neck_flex").text(1) == "4" and tree.item("neck_flex").font(0).bold()
+    assert tree.item("neck_bend").text(1) == "" and not tree.item("neck_bend").font(0).bold()
+
+
+def test_collapsing_a_joint_hides_its_rows_in_the_dope_sheet(editor, qtbot):
+    assert editor.dope_sheet.key_point("neck_flex", 0.3) is not None
+    editor.tree.joint_item("neck").setExpanded(False)
+    qtbot.waitUntil(lambda: editor.dope_sheet.key_point("neck_flex", 0.3) is None)
+
+
+def test_selecting_a_dof_row_shows_its_curve(editor, doc, qtbot):
+    curve = editor.curve_view
+    track = doc.stroke.basic["neck_flex"]
+
+    def curve_pixel():
+        y = curve.value_to_y(track.evaluate(0.2), curve.value_range())
+        return QPoint(round(curve.scale().x(0.2)), round(y))
+
+    assert curve.key_point("neck_flex", 0.3) is None
+    assert not has_color_near(curve, curve_pixel(), CURVE_COLORS[0])
+    rect = editor.tree.visualItemRect(editor.tree.item("neck_flex"))
+    qtbot.mouseClick(editor.tree.viewport(), Qt.LeftButton, pos=rect.center())
+    assert editor.selected_dofs() == ["neck_flex"]
+    assert curve.key_point("neck_flex", 0.3) is not None
+    assert has_color_near(curve, curve_pixel(), CURVE_COLORS[0])
+
+
+def test_selecting_a_joint_row_selects_its_dofs(editor, qtbot):
+    rect = editor.tree.visualItemRect(editor.tree.joint_item("shoulder_l"))
+    qtbot.mouseClick(editor.tree.viewport(), Qt.LeftButton, pos=rect.center())
+    assert editor.selected_dofs() == ["shoulder_l_flex", "shoulder_l_abd", "shoulder_l_rot"]
+
+
+# ------------------------------------------------------------- selecting keys
+
+
+def test_click_selects_a_key_and_shift_click_adds(editor, qtbot):
+    sheet = editor.dope_sheet
+    qtbot.mouseClick(sheet, Qt.LeftButton, pos=key_pos(editor, "neck_flex", 0.3))
+    assert editor.selected_keys() == [("neck_flex", 0.3)]
+    qtbot.mouseClick(sheet, Qt.LeftButton, Qt.ShiftModifier, key_pos(editor, "shoulder_l_flex", 0.42))
+    assert editor.selected_keys() == [("neck_flex", 0.3), ("shoulder_l_flex", 0.42)]
+    qtbot.mouseClick(sheet, Qt.LeftButton, pos=key_pos(editor, "neck_flex", 0.5))
+    assert editor.selected_keys() == [("neck_flex", 0.5)]
+
+
+def test_rubber_band_selects_the_keys_inside(editor, qtbot):
+    start = key_pos(editor, "neck_flex", 0.25) - QPoint(0, 3)  # no key at 0.25: empty space
+    end = key_pos(editor, "shoulder_l_flex", 0.55) + QPoint(0, 3)
+    drag(qtbot, editor.dope_sheet, start, end)
+    # the band spans the rows from neck_flex down to shoulder_l_flex, phases 0.25 to 0.55
+    assert editor.selected_keys() == [("neck_flex", 0.3), ("neck_flex", 0.5), ("shoulder_l_flex", 0.42), ("shoulder_l_flex", 0.52)]
+    end = key_pos(editor, "shoulder_l_abd", 0.45) + QPoint(0, 3)
+    drag(qtbot, editor.dope_sheet, key_pos(editor, "shoulder_l_abd", 0.4), end, Qt.ShiftModifier)
+    assert ("shoulder_l_abd", 0.42) in editor.selected_keys() and len(editor.selected_keys()) == 5  # shift adds
+
+
+# ---------------------------------------------------------------- dragging
+
+
+def test_dragging_a_key_in_the_dope_sheet_moves_it_in_phase_and_undo_restores_it(editor, doc, stack, qtbot):
+    before = doc.stroke.copy()
+    sheet = editor.dope_sheet
+    start = key_pos(editor, "neck_flex", 0.3)
+    end = QPoint(round(sheet.scale().x(0.4)), start.y())
+    drag(qtbot, sheet, start, end)
+    assert phases(doc, "neck_flex") == pytest.approx([0.0, 0.4, 0.5, 0.62], abs=2e-3)
+    assert stack.count() == 1
+    assert editor.selected_keys()[0][0] == "neck_flex"  # the moved key stays selected
+    stack.undo()
+    assert doc.stroke == before
+
+
+def test_dragging_several_keys_is_one_undo_step(editor, doc, stack, qtbot):
+    before = doc.stroke.copy()
+    sheet = editor.dope_sheet
+    editor.select_keys([("neck_flex", 0.3), ("shoulder_l_flex", 0.42)])
+    start = key_pos(editor, "neck_flex", 0.3)
+    drag(qtbot, sheet, start, start + QPoint(round(0.05 * (sheet.scale().right - sheet.scale().left)), 0))
+    assert phases(doc, "neck_flex")[1] == pytest.approx(0.35, abs=2e-3)
+    assert phases(doc, "shoulder_l_flex")[2] == pytest.approx(0.47, abs=2e-3)
+    assert stack.count() == 1
+    stack.undo()
+    assert doc.stroke == before
+
+
+def test_dragging_a_key_in_the_curve_view_changes_its_value(editor, doc, stack, qtbot):
+    before = doc.stroke.copy()
+    editor.select_dofs(["neck_flex"])
+    curve = editor.curve_view
+    start = curve.key_point("neck_flex", 0.3)
+    end = QPoint(start.x(), round(curve.value_to_y(-20.0, curve.value_range())))
+    drag(qtbot, curve, start, end)
+    assert phases(doc, "neck_flex") == [0.0, 0.3, 0.5, 0.62]
+    assert value_at(doc, "neck_flex", 0.3) == pytest.approx(-20.0, abs=1.0)
+    assert stack.count() == 1
+    stack.undo()
+    assert doc.stroke == before
+
+
+# ---------------------------------------------------------------- keyboard
+
+
+def test_delete_removes_the_selected_key_and_undo_brings_it_back(editor, doc, stack, qtbot):
+    sheet = editor.dope_sheet
+    qtbot.mouseClick(sheet, Qt.LeftButton, pos=key_pos(editor, "neck_flex", 0.3))
+    qtbot.keyClick(sheet, Qt.Key_Delete)
+    assert phases(doc, "neck_flex") == [0.0, 0.5, 0.62]
+    assert editor.tree.item("neck_flex").text(1) == "3"
+    assert editor.selected_keys() == []
+    stack.undo()  # what the main window's Ctrl+Z does
+    assert phases(doc, "neck_flex") == [0.0, 0.3, 0.5, 0.62]
+    assert editor.tree.item("neck_flex").text(1) == "4"  # the editor heard of the undo
+
+
+def test_an_edit_made_elsewhere_is_shown(editor, doc):
+    editor.select_keys([("neck_flex", 0.5)])
+    point = key_pos(editor, "neck_flex", 0.5)
+    assert has_color_near(editor.dope_sheet, point, SELECTED_COLOR)
+    doc.apply(DeleteKeys("basic", "neck_flex", [0.5]))  # e.g. a script, or the main window
+    assert not has_color_near(editor.dope_sheet, point, SELECTED_COLOR)
+    assert editor.selected_keys() == []
+
+
+def test_set_document_shows_and_edits_the_new_one(editor, doc):
+    other = Document(load_stroke(resolve_stroke("breaststroke")))
+    other.apply(DeleteKeys("basic", "neck_flex", [0.3]))
+    editor.set_document(other)
+    assert editor.tree.item("neck_flex").text(1) == "3"
+    doc.apply(DeleteKeys("basic", "neck_flex", [0.5, 0.62]))  # the old document no longer shows
+    assert editor.tree.item("neck_flex").text(1) == "3"
+    editor.select_dofs(["neck_bend"])
+    editor.add_key()
+    assert "neck_bend" in other.stroke.basic and "neck_bend" not in doc.stroke.basic
+
+
+def test_k_keys_the_selected_dofs_at_the_playhead_on_their_curves(editor, doc, qtbot):
+    editor.select_dofs(["neck_flex", "neck_bend"])
+    editor.set_playhead(0.25)
+    expected = doc.stroke.basic["neck_flex"].evaluate(0.25)
+    qtbot.keyClick(editor.dope_sheet, Qt.Key_K)
+    assert 0.25 in phases(doc, "neck_flex")
+    assert value_at(doc, "neck_flex", 0.25) == pytest.approx(expected)
+    assert phases(doc, "neck_bend") == [0.25]
+    assert editor.selected_keys() == [("neck_bend", 0.25), ("neck_flex", 0.25)]
+
+
+def test_keys_from_a_pose_land_at_the_playhead(editor, doc):
+    editor.select_dofs(["knee_l_flex"])
+    editor.set_playhead(0.9)
+    editor.add_keys_from_pose({"knee_l_flex": 12.5, "knee_r_flex": 99.0})
+    assert value_at(doc, "knee_l_flex", 0.9) == 12.5
+    assert 0.9 not in phases(doc, "knee_r_flex")  # not selected
+
+
+def test_copy_and_paste_keep_relative_phases(editor, doc, stack, qtbot):
+    sheet = editor.dope_sheet
+    qtbot.mouseClick(sheet, Qt.LeftButton, pos=key_pos(editor, "neck_flex", 0.3))
+    qtbot.mouseClick(sheet, Qt.LeftButton, Qt.ShiftModifier, key_pos(editor, "neck_flex", 0.5))
+    qtbot.keyClick(sheet, Qt.Key_C, Qt.ControlModifier)
+    editor.set_playhead(0.7)
+    qtbot.keyClick(sheet, Qt.Key_V, Qt.ControlModifier)
+    assert phases(doc, "neck_flex") == pytest.approx([0.0, 0.3, 0.5, 0.62, 0.7, 0.9])
+    assert value_at(doc, "neck_flex", 0.7) == value_at(doc, "neck_flex", 0.3)
+    assert value_at(doc, "neck_flex", 0.9) == value_at(doc, "neck_flex", 0.5)
+    assert stack.count() == 1
+
+
+def test_interpolation_menu_sets_the_selected_keys(editor, doc):
+    editor.select_keys([("neck_flex", 0.3)])
+    step = next(a for a in editor.interp_button.menu().actions() if a.text() == "step")
+    step.trigger()
+    assert [k.interp for k in doc.stroke.basic["neck_flex"].keys] == ["smooth", "step", "smooth", "smooth"]
+
+
+# --------------------------------------------------------------- sequences
+
+
+def test_the_sequence_selector_edits_a_perturbation(editor, doc, qtbot):
+    basic = doc.stroke.basic.copy()
+    editor.sequence_box.setCurrentText("yaw_left")
+    assert editor.sequence == "yaw_left"
+    assert editor.tree.item("lumbar_bend").text(1) != ""  # yaw_left bends the spine ...
+    assert editor.tree.item("neck_flex").text(1) == ""  # ... and leaves the neck's flexion alone
+    yaw_phases = phases(doc, "lumbar_bend", "yaw_left")
+    assert editor.dope_sheet.key_point("lumbar_bend", yaw_phases[0]) is not None
+    editor.select_dofs(["neck_flex"])
+    editor.set_playhead(0.5)
+    qtbot.keyClick(editor.dope_sheet, Qt.Key_K)
+    assert phases(doc, "neck_flex", "yaw_left") == [0.5]
+    assert doc.stroke.basic == basic
+
+
+# ------------------------------------------------------- period and tracks
+
+
+def test_typing_a_period_changes_the_stroke_and_undoes(editor, doc, stack, qtbot):
+    box = editor.period_box
+    box.setFocus()
+    box.selectAll()
+    qtbot.keyClicks(box, "1.8")
+    qtbot.keyClick(box, Qt.Key_Return)
+    assert doc.stroke.period_s == pytest.approx(1.8)
+    assert stack.count() == 1
+    stack.undo()
+    assert doc.stroke.period_s == pytest.approx(1.496)
+    assert box.value() == pytest.approx(1.496)
+
+
+@pytest.mark.parametrize("half_shift", [False, True])
+def test_mirror_makes_the_right_side_the_mirrored_left(editor, doc, stack, qtbot, half_shift):
+    doc.apply(SetKey("basic", "shoulder_l_flex", 0.3, 100.0))  # now the sides differ
+    left = TrackSet({n: t for n, t in doc.stroke.basic.items() if "_l_" in n})
+    editor.half_shift_box.setChecked(half_shift)
+    qtbot.mouseClick(editor.mirror_button, Qt.LeftButton)
+    right = TrackSet({n: t for n, t in doc.stroke.basic.items() if "_r_" in n})
+    assert right == left.mirrored(0.5 if half_shift else 0.0)
+
+
+def test_scale_and_offset_apply_to_the_selected_track(editor, doc):
+    before = [k.value for k in doc.stroke.basic["knee_l_flex"].keys]
+    editor.select_dofs(["knee_l_flex"])
+    editor.scale_box.setValue(0.5)
+    editor.offset_box.setValue(3.0)
+    editor.scale_offset_button.click()
+    assert [k.value for k in doc.stroke.basic["knee_l_flex"].keys] == pytest.approx([v * 0.5 + 3.0 for v in before])
+
+
+def test_an_edit_that_changes_nothing_leaves_no_undo_step(editor, doc, stack):
+    stack.push(DocumentCommand(doc, SetKey("basic", "neck_flex", 0.5, 99.0)))
+    stack.push(DocumentCommand(doc, SetKey("basic", "neck_flex", 0.5, 99.0)))  # the same again
+    assert stack.count() == 1
+    stack.undo()
+    assert value_at(doc, "neck_flex", 0.5) == -10.0
+
+
+# ------------------------------------------------------------------ playhead
+
+
+def test_the_ruler_scrubs_to_the_phase_under_the_mouse(editor, qtbot):
+    sheet = editor.dope_sheet
+    with qtbot.waitSignal(editor.scrubbed) as blocker:
+        qtbot.mousePress(sheet, Qt.LeftButton, pos=sheet.ruler_point(0.25))
+    assert blocker.args[0] == pytest.approx(0.25, abs=2e-3)
+    with qtbot.waitSignal(editor.scrubbed) as blocker:
+        mouse_move(sheet, sheet.ruler_point(0.6))
+    qtbot.mouseRelease(sheet, Qt.LeftButton, pos=sheet.ruler_point(0.6))
+    assert blocker.args[0] == pytest.approx(0.6, abs=2e-3)
+    assert editor.playhead == pytest.approx(0.6, abs=2e-3)
+
+
+def test_set_playhead_moves_the_line(editor):
+    sheet = editor.dope_sheet
+    editor.set_playhead(1.25)
+    assert editor.playhead == 0.25
+    line = QPoint(round(sheet.scale().x(0.25)), sheet.height() - 5)
+    assert has_color_near(sheet, line, PLAYHEAD_COLOR)
+    editor.set_playhead(0.75)
+    assert not has_color_near(sheet, line, PLAYHEAD_COLOR)

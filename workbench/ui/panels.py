@@ -1,0 +1,171 @@
+"""Side panels: the environment (fluid and body), the control layers, and plots."""
+
+from __future__ import annotations
+
+import numpy as np
+from matplotlib.backends.backend_qtagg import FigureCanvasQTAgg
+from matplotlib.figure import Figure
+from PyQt5.QtWidgets import QCheckBox, QComboBox, QDoubleSpinBox, QFormLayout, QHBoxLayout, QLabel, QVBoxLayout, QWidget
+
+from sim.body import DOF_NAMES, SEGMENT_NAMES
+from sim.control import dof_angles
+from sim.metrics import cycle_starts, orientation_deg
+from sim.steering import LAYERS
+from sim.stroke import PERTURBATIONS
+from workbench.session import Session
+
+
+def _spin(low: float, high: float, value: float, step: float, decimals: int = 2, suffix: str = "") -> QDoubleSpinBox:
+    box = QDoubleSpinBox()
+    box.setRange(low, high)
+    box.setDecimals(decimals)
+    box.setSingleStep(step)
+    box.setValue(value)
+    box.setSuffix(suffix)
+    return box
+
+
+class EnvironmentPanel(QWidget):
+    """Fluid density, skin friction, current, eq. 5's ratios: applied to the running simulation at once.
+    The torso boost changes the body, so it restarts the simulation."""
+
+    def __init__(self, session: Session, restart, parent=None) -> None:
+        super().__init__(parent)
+        self.session = session
+        params = session.fluid
+        form = QFormLayout(self)
+        self.density = _spin(500, 2000, params.density, 25, 0, " kg/m³")
+        self.viscosity = _spin(0, 100, params.viscosity, 0.5, 2, " N s/m³")
+        self.current = [_spin(-3, 3, c, 0.05) for c in params.current]
+        self.r_min = _spin(0, 0.95, params.r_min, 0.05)
+        self.r_max = _spin(0, 0.95, params.r_max, 0.05)
+        self.boost = _spin(0, 3, session.sim.torso_boost_l, 0.25, 2, " L")
+        row = QHBoxLayout()
+        for box in self.current:
+            row.addWidget(box)
+        form.addRow("density", self.density)
+        form.addRow("skin friction", self.viscosity)
+        form.addRow("current x, y, z (m/s)", row)
+        form.addRow("r_min (eq. 5)", self.r_min)
+        form.addRow("r_max (eq. 5)", self.r_max)
+        form.addRow("torso boost", self.boost)
+        for box in (self.density, self.viscosity, self.r_min, self.r_max, *self.current):
+            box.valueChanged.connect(self.apply)
+        self.boost.valueChanged.connect(lambda value: restart(torso_boost_l=value))
+
+    def apply(self) -> None:
+        p = self.session.fluid
+        p.density, p.viscosity = self.density.value(), self.viscosity.value()
+        p.current = tuple(box.value() for box in self.current)
+        p.r_min, p.r_max = self.r_min.value(), self.r_max.value()
+        self.session.sim.fluid_params[:] = p.packed()
+
+
+class ControlPanel(QWidget):
+    """Which layers and rules steer, and the weights the per-cycle layer chose."""
+
+    def __init__(self, session: Session, parent=None) -> None:
+        super().__init__(parent)
+        self.session = session
+        layout = QVBoxLayout(self)
+        self.layers = QComboBox()
+        self.layers.addItems(LAYERS)
+        self.layers.setCurrentText(session.sim.layers)
+        self.palm = QCheckBox("palm orientation")
+        self.reach = QCheckBox("arm reach")
+        for box, rule in ((self.palm, "palm"), (self.reach, "reach")):
+            box.setChecked(rule in session.sim.rules)
+            box.toggled.connect(self.apply)
+        self.layers.currentTextChanged.connect(self.apply)
+        self.weights = QLabel()
+        layout.addWidget(QLabel("layers"))
+        layout.addWidget(self.layers)
+        layout.addWidget(self.palm)
+        layout.addWidget(self.reach)
+        layout.addWidget(QLabel("per-cycle weights"))
+        layout.addWidget(self.weights)
+        self.show_weights()
+
+    def apply(self) -> None:
+        sim = self.session.sim
+        sim.layers = self.layers.currentText()
+        sim.rules = tuple(r for r, box in (("palm", self.palm), ("reach", self.reach)) if box.isChecked())
+
+    def show_weights(self) -> None:
+        w = self.session.sim.weights
+        self.weights.setText("\n".join(f"{name:11s} {value:5.2f}" for name, value in zip(PERTURBATIONS, w)))
+
+
+class PlotsPanel(QWidget):
+    """Desired against actual angle of a DOF, the pelvis path from above with the
+    target's, the fluid force on a hand, and heading, pitch and roll per cycle.
+
+    The lines are made once and only their data change: a full matplotlib
+    redraw of four axes costs a tenth of a second here.
+    """
+
+    WINDOW_S = 10.0
+
+    def __init__(self, session: Session, parent=None) -> None:
+        super().__init__(parent)
+        self.session = session
+        layout = QVBoxLayout(self)
+        row = QHBoxLayout()
+        self.dof = QComboBox()
+        self.dof.addItems(DOF_NAMES)
+        self.dof.setCurrentText("shoulder_l_flex")
+        self.hand = QComboBox()
+        self.hand.addItems(["hand_l", "hand_r"])
+        row.addWidget(QLabel("DOF"))
+        row.addWidget(self.dof)
+        row.addWidget(QLabel("hand"))
+        row.addWidget(self.hand)
+        layout.addLayout(row)
+        self.figure = Figure(figsize=(5, 6), dpi=72)
+        self.figure.subplots_adjust(left=0.14, right=0.97, top=0.96, bottom=0.05, hspace=0.45)
+        self.canvas = FigureCanvasQTAgg(self.figure)
+        layout.addWidget(self.canvas)
+        self.axes = self.figure.subplots(4, 1)
+        titles = ("angle (deg): actual, desired --", "from above (m): pelvis, target --", "fluid force on the hand (N): x, y, z", "per cycle (deg): heading, pitch, roll")
+        for ax, title in zip(self.axes, titles):
+            ax.set_title(title, fontsize=8)
+            ax.tick_params(labelsize=6)
+        self.lines = {
+            "actual": self.axes[0].plot([], [])[0], "desired": self.axes[0].plot([], [], "--")[0],
+            "pelvis": self.axes[1].plot([], [])[0], "target": self.axes[1].plot([], [], "--")[0],
+            **{f"F{a}": self.axes[2].plot([], [])[0] for a in "xyz"},
+            **{name: self.axes[3].plot([], [], marker=".")[0] for name in ("heading", "pitch", "roll")},
+        }  # fmt: skip
+        self.axes[1].set_aspect("equal", adjustable="datalim")
+        self.desired: list[tuple[float, float]] = []
+
+    def sample(self) -> None:
+        """Remember the selected DOF's desired angle now (the record has only the actual)."""
+        sim = self.session.sim
+        d = DOF_NAMES.index(self.dof.currentText())
+        self.desired.append((sim.time, float(np.degrees(sim.q_des[d]))))
+        self.desired = [x for x in self.desired[-1500:] if x[0] > sim.time - self.WINDOW_S]
+
+    def redraw(self) -> None:
+        sim = self.session.sim
+        record = sim.record()
+        if len(record.time) < 2:
+            return
+        recent = record.time > record.time[-1] - self.WINDOW_S
+        t = record.time[recent]
+        angle = np.degrees(np.unwrap(dof_angles(sim.model, record.qpos[recent])[:, DOF_NAMES.index(self.dof.currentText())]))
+        self.lines["actual"].set_data(t, angle)
+        self.lines["desired"].set_data(*(zip(*self.desired) if self.desired else ([], [])))
+        self.lines["pelvis"].set_data(record.qpos[:, 0], record.qpos[:, 1])
+        self.lines["target"].set_data(record.target[:, 0], record.target[:, 1])
+        hand = SEGMENT_NAMES.index(self.hand.currentText())
+        for i, axis in enumerate("xyz"):
+            self.lines[f"F{axis}"].set_data(t, record.segment_force[recent, hand, i])
+        heading, pitch, roll = orientation_deg(record.root_mat, sim.r0)
+        starts = cycle_starts(record, sim.stroke.period_s)
+        for values, name in ((heading, "heading"), (pitch, "pitch"), (roll, "roll")):
+            self.lines[name].set_data(np.arange(len(starts)), values[starts])
+        for ax in self.axes:
+            ax.relim()
+            ax.autoscale_view()
+        self.canvas.draw_idle()
