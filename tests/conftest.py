@@ -5,9 +5,13 @@ Qt tests draw offscreen and MuJoCo renders through EGL, so the suite needs no di
 
 import functools
 import os
+import tempfile
 
 os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
 os.environ.setdefault("MUJOCO_GL", "egl")
+# The workbench's settings (recent files) and autosave go to a throwaway home, not the user's.
+os.environ["XDG_CONFIG_HOME"] = tempfile.mkdtemp(prefix="swimbench-tests-config-")
+os.environ["XDG_DATA_HOME"] = tempfile.mkdtemp(prefix="swimbench-tests-data-")
 
 import pytest
 
