@@ -93,3 +93,38 @@ def test_the_view_shows_a_frame_that_is_not_blank(window, qtbot):
     assert frame is not None and frame.std() > 5.0
     image = window.grab().toImage()
     assert image.width() > 500 and image.height() > 400
+
+
+def test_dragging_a_key_in_the_timeline_changes_the_swimming_stroke(window, qtbot):
+    sheet = window.timeline.dope_sheet
+    dof = "shoulder_l_flex"
+    key = window.document.stroke.basic[dof].keys[2]
+    window.timeline.tree.scrollToItem(window.timeline.tree.item(dof))
+    qtbot.waitUntil(lambda: sheet.key_point(dof, key.phase) is not None)
+    start = sheet.key_point(dof, key.phase)
+    end = start + QPoint(40, 0)
+    drag(qtbot, sheet, start, end)
+    moved = [k.phase for k in window.session.sim.stroke.basic[dof].keys]
+    assert key.phase not in moved and len(moved) == len(window.document.stroke.basic[dof].keys)
+    window.undo_stack.undo()
+    assert key.phase in [k.phase for k in window.session.sim.stroke.basic[dof].keys]
+
+
+def test_the_screenshot_command_writes_a_picture_of_the_window(tmp_path):
+    from PyQt5.QtGui import QImage
+
+    from workbench.cli import main
+
+    out = tmp_path / "window.png"
+    assert main(["screenshot", "--out", str(out), "--seconds", "1", "--size", "1200x800", "--json", str(tmp_path / "s.json")]) == 0
+    image = QImage(str(out))
+    assert (image.width(), image.height()) == (1200, 800)
+    colours = {image.pixel(x, y) for x in range(0, 1200, 25) for y in range(0, 800, 25)}
+    assert len(colours) > 20  # not blank
+
+
+def test_a_screenshot_smaller_than_the_window_can_be_says_so(tmp_path, capsys):
+    from workbench.cli import main
+
+    assert main(["screenshot", "--out", str(tmp_path / "x.png"), "--size", "300x200"]) == 2
+    assert "at least" in capsys.readouterr().err

@@ -52,8 +52,12 @@ def screenshot(out: str | Path, stroke: str = "breaststroke", seconds: float = 5
 
     window = MainWindow(Document.open(resolve_stroke(stroke)))
     window.timer.stop()
-    window.resize(*size)
+    smallest = window.minimumSizeHint()
+    if size[0] < smallest.width() or size[1] < smallest.height():
+        window.close()
+        raise SwimbenchError(f"--size {size[0]}x{size[1]} is smaller than the window can be; use at least {smallest.width()}x{smallest.height()}")
     window.show()
+    window.resize(*size)  # after show: showing lays the window out at its preferred size
     app.processEvents()
     sim = window.session.sim
     sim.advance(int(round(seconds / sim.timestep)))

@@ -9,7 +9,7 @@ import numpy as np
 from PyQt5.QtCore import QSettings, QStandardPaths, Qt, QTimer
 from PyQt5.QtGui import QKeySequence
 from PyQt5.QtWidgets import (
-    QAction, QCheckBox, QComboBox, QDockWidget, QFileDialog, QLabel, QMainWindow, QMessageBox, QSplitter,
+    QAction, QCheckBox, QComboBox, QDockWidget, QFileDialog, QLabel, QMainWindow, QMessageBox, QSizePolicy, QSplitter,
     QToolBar, QUndoStack, QVBoxLayout, QWidget,
 )  # fmt: skip
 
@@ -58,9 +58,11 @@ class MainWindow(QMainWindow):
         self.view = SimulationView(self.session)
         self.hud = QLabel()
         self.hud.setStyleSheet("font-family: monospace;")
+        self.hud.setSizePolicy(QSizePolicy.Ignored, QSizePolicy.Preferred)  # a long line must not widen the window
         self.timeline = TimelineEditor(self.document, self.undo_stack)
         self.timeline.scrubbed.connect(self.scrub)
         self.timeline.select_dofs(["shoulder_l_flex", "shoulder_r_flex"])
+        self.timeline.tree.scrollToItem(self.timeline.tree.item("shoulder_l_flex"))
         top = QWidget()
         column = QVBoxLayout(top)
         column.setContentsMargins(0, 0, 0, 0)

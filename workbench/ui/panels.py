@@ -22,6 +22,7 @@ def _spin(low: float, high: float, value: float, step: float, decimals: int = 2,
     box.setSingleStep(step)
     box.setValue(value)
     box.setSuffix(suffix)
+    box.setMaximumWidth(110)
     return box
 
 
@@ -37,6 +38,8 @@ class EnvironmentPanel(QWidget):
         self.density = _spin(500, 2000, params.density, 25, 0, " kg/m³")
         self.viscosity = _spin(0, 100, params.viscosity, 0.5, 2, " N s/m³")
         self.current = [_spin(-3, 3, c, 0.05) for c in params.current]
+        for box in self.current:
+            box.setMaximumWidth(62)
         self.r_min = _spin(0, 0.95, params.r_min, 0.05)
         self.r_max = _spin(0, 0.95, params.r_max, 0.05)
         self.boost = _spin(0, 3, session.sim.torso_boost_l, 0.25, 2, " L")
@@ -45,7 +48,7 @@ class EnvironmentPanel(QWidget):
             row.addWidget(box)
         form.addRow("density", self.density)
         form.addRow("skin friction", self.viscosity)
-        form.addRow("current x, y, z (m/s)", row)
+        form.addRow("current (m/s)", row)
         form.addRow("r_min (eq. 5)", self.r_min)
         form.addRow("r_max (eq. 5)", self.r_max)
         form.addRow("torso boost", self.boost)
@@ -116,6 +119,9 @@ class PlotsPanel(QWidget):
         self.dof.setCurrentText("shoulder_l_flex")
         self.hand = QComboBox()
         self.hand.addItems(["hand_l", "hand_r"])
+        for box in (self.dof, self.hand):
+            box.setSizeAdjustPolicy(QComboBox.AdjustToMinimumContentsLength)
+            box.setMinimumContentsLength(6)
         row.addWidget(QLabel("DOF"))
         row.addWidget(self.dof)
         row.addWidget(QLabel("hand"))

@@ -555,12 +555,20 @@ class CurveView(_KeyView):
     LEFT_PX, RIGHT_PX, TOP_PX, BOTTOM_PX = 52, 16, 10, 20
     SAMPLES_PER_PX = 0.5
 
-    def __init__(self, state: TimelineState, parent: QWidget | None = None) -> None:
+    def __init__(self, state: TimelineState, parent: QWidget | None = None, align_with: QWidget | None = None) -> None:
         super().__init__(state, parent)
         self.setMinimumHeight(100)
+        self._align_with = align_with  # the dope sheet: phases line up under its columns
 
     def scale(self) -> PhaseScale:
-        return PhaseScale(self.LEFT_PX, self.width() - self.RIGHT_PX)
+        sheet = self._align_with
+        if sheet is None or not sheet.isVisible():
+            return PhaseScale(self.LEFT_PX, self.width() - self.RIGHT_PX)
+        left = sheet.mapToGlobal(QPoint(MARGIN_PX, 0)).x() - self.mapToGlobal(QPoint(0, 0)).x()
+        right = sheet.mapToGlobal(QPoint(sheet.width() - MARGIN_PX, 0)).x() - self.mapToGlobal(QPoint(0, 0)).x()
+        if left < self.LEFT_PX or right <= left:
+            return PhaseScale(self.LEFT_PX, self.width() - self.RIGHT_PX)
+        return PhaseScale(left, right)
 
     def value_range(self) -> tuple[float, float]:
         """Fits the document's curves (not a drag's preview, so the axis holds still while dragging)."""
@@ -716,12 +724,13 @@ class TimelineEditor(QWidget):
 
         self.tree = DofTree(self._state)
         self.dope_sheet = DopeSheet(self._state, self.tree)
-        self.curve_view = CurveView(self._state)
+        self.curve_view = CurveView(self._state, align_with=self.dope_sheet)
         self.dope_sheet.scrubbed.connect(self.scrubbed)
         self.dope_sheet.keys_dragged.connect(self._move_selected)
         self.curve_view.keys_dragged.connect(self._move_selected)
 
         sheet = QSplitter(Qt.Horizontal)
+        sheet.splitterMoved.connect(lambda *_: self.curve_view.invalidate())  # its phase axis follows the sheet's
         sheet.addWidget(self.tree)
         sheet.addWidget(self.dope_sheet)
         sheet.setStretchFactor(1, 1)
