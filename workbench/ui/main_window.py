@@ -62,7 +62,6 @@ class MainWindow(QMainWindow):
         self.timeline = TimelineEditor(self.document, self.undo_stack)
         self.timeline.scrubbed.connect(self.scrub)
         self.timeline.select_dofs(["shoulder_l_flex", "shoulder_r_flex"])
-        self.timeline.tree.scrollToItem(self.timeline.tree.item("shoulder_l_flex"))
         top = QWidget()
         column = QVBoxLayout(top)
         column.setContentsMargins(0, 0, 0, 0)
@@ -93,6 +92,10 @@ class MainWindow(QMainWindow):
         self.autosave_timer.timeout.connect(self.autosave)
         self.autosave_timer.start(AUTOSAVE_MS)
         self.resize(1400, 900)
+
+    def showEvent(self, event) -> None:  # noqa: N802 - Qt's name
+        super().showEvent(event)
+        self.timeline.tree.scrollToItem(self.timeline.tree.item("shoulder_l_flex"))  # the DOFs whose curves show
 
     # ------------------------------------------------------------ actions
     def _action(self, menu, text: str, slot, shortcut=None) -> QAction:

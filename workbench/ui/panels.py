@@ -22,7 +22,7 @@ def _spin(low: float, high: float, value: float, step: float, decimals: int = 2,
     box.setSingleStep(step)
     box.setValue(value)
     box.setSuffix(suffix)
-    box.setMaximumWidth(110)
+    box.setMaximumWidth(130)
     return box
 
 
