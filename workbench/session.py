@@ -60,6 +60,12 @@ class Session:
     def _new_simulation(self) -> Simulation:
         return Simulation(self.document.stroke.copy(), fluid=self.fluid, target=self.target, torso_boost_l=self.torso_boost_l)
 
+    def set_document(self, document: Document) -> None:
+        """Swim another document's stroke, from rest."""
+        self.document = document
+        document.subscribe(self._document_changed)
+        self.reset()
+
     def _document_changed(self, document: Document) -> None:
         self.sim.set_stroke(document.stroke.copy())
 

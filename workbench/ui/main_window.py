@@ -223,11 +223,10 @@ class MainWindow(QMainWindow):
     def set_document(self, document: Document) -> None:
         self.document = document
         self.undo_stack.clear()
-        self.session.document = document
-        document.subscribe(self.session._document_changed)
+        self.session.set_document(document)
         document.subscribe(lambda _: self._update_title())
         self.timeline.set_document(document)
-        self.restart()
+        self.view.scene.session = self.session
         self._update_title()
 
     def new_stroke(self) -> None:
