@@ -128,3 +128,14 @@ def test_a_screenshot_smaller_than_the_window_can_be_says_so(tmp_path, capsys):
 
     assert main(["screenshot", "--out", str(tmp_path / "x.png"), "--size", "300x200"]) == 2
     assert "at least" in capsys.readouterr().err
+
+
+def test_targets_can_be_chosen_as_on_the_command_line(window, tmp_path):
+    assert window.set_target_spec("line:0.5")
+    assert window.session.sim.target.speed == 0.5
+    path = tmp_path / "path.csv"
+    path.write_text("t,x,y,z\n0,1,2,-0.3\n10,5,2,-0.3\n")
+    assert window.set_target_spec(str(path))
+    np.testing.assert_allclose(window.session.sim.target.position(5.0), [3.0, 2.0, -0.3])
+    assert not window.set_target_spec("circle:3")
+    assert "Cannot use that target" in window.questions[-1][0]

@@ -9,7 +9,7 @@ import numpy as np
 from PyQt5.QtCore import QSettings, QStandardPaths, Qt, QTimer
 from PyQt5.QtGui import QKeySequence
 from PyQt5.QtWidgets import (
-    QAction, QCheckBox, QComboBox, QDockWidget, QFileDialog, QLabel, QMainWindow, QMessageBox, QSizePolicy, QSplitter,
+    QAction, QCheckBox, QComboBox, QDockWidget, QFileDialog, QInputDialog, QLabel, QMainWindow, QMessageBox, QSizePolicy, QSplitter,
     QToolBar, QUndoStack, QVBoxLayout, QWidget,
 )  # fmt: skip
 
@@ -17,7 +17,7 @@ from sim.body import DOF_NAMES
 from sim.control import dof_angles
 from sim.errors import SwimbenchError
 from sim.stroke import SUFFIX, Stroke, resolve_stroke, save_stroke
-from sim.targets import FigureEightTarget, FixedTarget, LineTarget, TrajectoryTarget
+from sim.targets import FigureEightTarget, FixedTarget, LineTarget, parse_target
 from workbench.document import Document
 from workbench.session import SPEEDS, Session
 
@@ -143,7 +143,7 @@ class MainWindow(QMainWindow):
         self.ghost_box.toggled.connect(lambda on: setattr(self.view.scene, "show_ghost", on))
         bar.addWidget(self.ghost_box)
         self.target_box = QComboBox()
-        self.target_box.addItems([*TARGETS, "trajectory file..."])
+        self.target_box.addItems([*TARGETS, "other (as on the command line)...", "trajectory file..."])
         self.target_box.activated[str].connect(self.choose_target)
         bar.addWidget(QLabel(" target "))
         bar.addWidget(self.target_box)
@@ -204,12 +204,22 @@ class MainWindow(QMainWindow):
         if name in TARGETS:
             self.session.set_target(TARGETS[name]())
             return
-        path, _ = QFileDialog.getOpenFileName(self, "Load a target trajectory", "", "Trajectories (*.csv)")
-        if path:
-            try:
-                self.session.set_target(TrajectoryTarget.load(path))
-            except SwimbenchError as e:
-                self.ask("Cannot load the trajectory", str(e), QMessageBox.Ok)
+        if name.startswith("other"):
+            spec, ok = QInputDialog.getText(self, "Target", "none, point:X,Y,Z, line:SPEED or figure8:W,H,PERIOD", text="figure8:12,6,90")
+        else:
+            spec, _ = QFileDialog.getOpenFileName(self, "Load a target trajectory", "", "Trajectories (*.csv)")
+            ok = bool(spec)
+        if ok:
+            self.set_target_spec(spec)
+
+    def set_target_spec(self, spec: str) -> bool:
+        """A target written as on the command line (`--target`); a bad one gets a dialog."""
+        try:
+            self.session.set_target(parse_target(spec))
+        except SwimbenchError as e:
+            self.ask("Cannot use that target", str(e), QMessageBox.Ok)
+            return False
+        return True
 
     # ---------------------------------------------------------------- files
     def ask(self, title: str, text: str, buttons) -> int:
