@@ -14,14 +14,11 @@ from sim.steering import LAYERS
 from sim.stroke import PERTURBATIONS
 from workbench.session import Session
 
+from .widgets import spin_box
+
 
 def _spin(low: float, high: float, value: float, step: float, decimals: int = 2, suffix: str = "") -> QDoubleSpinBox:
-    box = QDoubleSpinBox()
-    box.setRange(low, high)
-    box.setDecimals(decimals)
-    box.setSingleStep(step)
-    box.setValue(value)
-    box.setSuffix(suffix)
+    box = spin_box(low, high, step, decimals, suffix, value)
     box.setMaximumWidth(130)
     return box
 

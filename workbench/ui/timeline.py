@@ -18,7 +18,7 @@ from dataclasses import dataclass
 from PyQt5.QtCore import QEvent, QPoint, QPointF, QRect, QSize, Qt, pyqtSignal
 from PyQt5.QtGui import QBrush, QColor, QKeySequence, QPainter, QPainterPath, QPen, QPixmap, QPolygonF
 from PyQt5.QtWidgets import (
-    QAction, QApplication, QCheckBox, QComboBox, QDoubleSpinBox, QHeaderView, QLabel, QMenu, QRubberBand, QSplitter,
+    QAction, QApplication, QCheckBox, QComboBox, QHeaderView, QLabel, QMenu, QRubberBand, QSplitter,
     QToolBar, QToolButton, QToolTip, QTreeWidget, QTreeWidgetItem, QUndoCommand, QUndoStack, QVBoxLayout, QWidget,
 )  # fmt: skip
 
@@ -28,6 +28,8 @@ from workbench.document import (
     BASIC, KEY_PHASE_EPSILON, SEQUENCES, Command, DeleteKeys, Document, MirrorLeftToRight, MoveKeys,
     ScaleOffsetTrack, SetInterpolation, SetKey, SetPeriod,
 )  # fmt: skip
+
+from .widgets import spin_box
 
 KeyRef = tuple[str, float]  # a key by its (dof, phase)
 
@@ -792,7 +794,7 @@ class TimelineEditor(QWidget):
 
     def _track_toolbar(self) -> QToolBar:
         bar = QToolBar("Tracks")
-        self.period_box = _spin_box(PERIOD_MIN_S, PERIOD_MAX_S, 0.05, 3, " s", "The stroke's period")
+        self.period_box = spin_box(PERIOD_MIN_S, PERIOD_MAX_S, 0.05, 3, " s", tip="The stroke's period")
         self.period_box.valueChanged.connect(self.set_period)
         bar.addWidget(QLabel(" period "))
         bar.addWidget(self.period_box)
@@ -804,9 +806,9 @@ class TimelineEditor(QWidget):
         self.half_shift_box.setToolTip("Mirror half a cycle later: for alternating strokes like the crawl")
         bar.addWidget(self.half_shift_box)
         bar.addSeparator()
-        self.scale_box = _spin_box(-10.0, 10.0, 0.1, 3, "", "Multiply the selected tracks' values by this")
+        self.scale_box = spin_box(-10.0, 10.0, 0.1, 3, tip="Multiply the selected tracks' values by this")
         self.scale_box.setValue(1.0)
-        self.offset_box = _spin_box(-360.0, 360.0, 1.0, 2, "°", "Then add this to them")
+        self.offset_box = spin_box(-360.0, 360.0, 1.0, 2, "°", tip="Then add this to them")
         bar.addWidget(QLabel(" scale "))
         bar.addWidget(self.scale_box)
         bar.addWidget(QLabel(" offset "))
@@ -943,15 +945,3 @@ class TimelineEditor(QWidget):
         """value * scale + offset on the tracks of the selected DOFs."""
         tracks = self._state.tracks()
         self._push("scale/offset", [ScaleOffsetTrack(self.sequence, dof, scale, offset) for dof in self._state.selected_dofs if dof in tracks])
-
-
-def _spin_box(lo: float, hi: float, step: float, decimals: int, suffix: str, tip: str) -> QDoubleSpinBox:
-    """A spin box that reports a typed value once, on Enter or focus out, not per keystroke."""
-    box = QDoubleSpinBox()
-    box.setRange(lo, hi)
-    box.setSingleStep(step)
-    box.setDecimals(decimals)
-    box.setSuffix(suffix)
-    box.setToolTip(tip)
-    box.setKeyboardTracking(False)
-    return box
