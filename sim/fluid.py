@@ -241,7 +241,7 @@ def ambient_flow(p, params, prims, out):
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
-def _point_velocity(cvel, b, root_com, p):
+def point_velocity(cvel, b, root_com, p):
     """World velocity of point p on body b (cvel is about the root's subtree com)."""
     wx, wy, wz = cvel[b, 0], cvel[b, 1], cvel[b, 2]
     rx, ry, rz = p[0] - root_com[0], p[1] - root_com[1], p[2] - root_com[2]
@@ -252,7 +252,7 @@ def _point_velocity(cvel, b, root_com, p):
 def relative_velocity(cvel, b, root_com, p, params, prims, follow, out):
     """Velocity of point p on body b through the fluid around it."""
     ambient_flow(p, params, prims, out)
-    vx, vy, vz = _point_velocity(cvel, b, root_com, p)
+    vx, vy, vz = point_velocity(cvel, b, root_com, p)
     out[0] = vx - out[0] - follow[0]
     out[1] = vy - out[1] - follow[1]
     out[2] = vz - out[2] - follow[2]
@@ -289,7 +289,7 @@ def fluid_forces(
 
     # eq. 5: the fluid near the swimmer follows the pelvis
     ambient_flow(xpos[root], params, prims, amb)
-    vx, vy, vz = _point_velocity(cvel, root, root_com, xpos[root])
+    vx, vy, vz = point_velocity(cvel, root, root_com, xpos[root])
     vs0, vs1, vs2 = vx - amb[0], vy - amb[1], vz - amb[2]
     vs = math.sqrt(vs0 * vs0 + vs1 * vs1 + vs2 * vs2)
     ratio = params[P_RMIN]

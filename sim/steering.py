@@ -180,7 +180,7 @@ def wanted_force(cvel, xpos, subtree_com, root, target, target_vel, out):
     wanted and the rules hold back, so a swimmer quicker than its target does
     not overshoot.
     """
-    vx, vy, vz = fluid._point_velocity(cvel, root, subtree_com[root], xpos[root])
+    vx, vy, vz = fluid.point_velocity(cvel, root, subtree_com[root], xpos[root])
     dist = 0.0
     for r in range(3):
         out[r] = target[r] - xpos[root, r]

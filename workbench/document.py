@@ -69,6 +69,23 @@ class _Snapshot(Command):
         raise NotImplementedError
 
 
+@dataclass
+class _TrackEdit(_Snapshot):
+    """An edit of one DOF's track in one sequence."""
+
+    sequence: str
+    dof: str
+
+    def __post_init__(self) -> None:
+        super().__init__(self.sequence)
+        _check_dof(self.dof)
+
+
+def _check_interp(interp: str) -> None:
+    if interp not in INTERPS:
+        raise SwimbenchError(f"interpolation must be one of {', '.join(INTERPS)}, got '{interp}'")
+
+
 def _insert(track: Track, key: Key) -> None:
     """Put a key in phase order, replacing one at (nearly) the same phase."""
     keys = [k for k in track.keys if abs(k.phase - key.phase) > KEY_PHASE_EPSILON]
@@ -77,20 +94,16 @@ def _insert(track: Track, key: Key) -> None:
 
 
 @dataclass
-class SetKey(_Snapshot):
+class SetKey(_TrackEdit):
     """Add a key, or replace the key at that phase."""
 
-    sequence: str
-    dof: str
     phase: float
     value: float
     interp: str = "smooth"
 
     def __post_init__(self) -> None:
-        super().__init__(self.sequence)
-        _check_dof(self.dof)
-        if self.interp not in INTERPS:
-            raise SwimbenchError(f"interpolation must be one of {', '.join(INTERPS)}, got '{self.interp}'")
+        super().__post_init__()
+        _check_interp(self.interp)
         self.text = f"key {self.dof} at {self.phase:.3f}"
 
     def edit(self, tracks: TrackSet) -> None:
@@ -99,18 +112,15 @@ class SetKey(_Snapshot):
 
 
 @dataclass
-class MoveKeys(_Snapshot):
+class MoveKeys(_TrackEdit):
     """Move keys (by their phases) in time and value, as a drag does."""
 
-    sequence: str
-    dof: str
     phases: list[float]
     dphase: float = 0.0
     dvalue: float = 0.0
 
     def __post_init__(self) -> None:
-        super().__init__(self.sequence)
-        _check_dof(self.dof)
+        super().__post_init__()
         self.text = f"move {len(self.phases)} key(s) of {self.dof}"
 
     def edit(self, tracks: TrackSet) -> None:
@@ -123,14 +133,11 @@ class MoveKeys(_Snapshot):
 
 
 @dataclass
-class DeleteKeys(_Snapshot):
-    sequence: str
-    dof: str
+class DeleteKeys(_TrackEdit):
     phases: list[float]
 
     def __post_init__(self) -> None:
-        super().__init__(self.sequence)
-        _check_dof(self.dof)
+        super().__post_init__()
         self.text = f"delete {len(self.phases)} key(s) of {self.dof}"
 
     def edit(self, tracks: TrackSet) -> None:
@@ -141,17 +148,13 @@ class DeleteKeys(_Snapshot):
 
 
 @dataclass
-class SetInterpolation(_Snapshot):
-    sequence: str
-    dof: str
+class SetInterpolation(_TrackEdit):
     phases: list[float]
     interp: str
 
     def __post_init__(self) -> None:
-        super().__init__(self.sequence)
-        _check_dof(self.dof)
-        if self.interp not in INTERPS:
-            raise SwimbenchError(f"interpolation must be one of {', '.join(INTERPS)}, got '{self.interp}'")
+        super().__post_init__()
+        _check_interp(self.interp)
         self.text = f"{self.interp} keys of {self.dof}"
 
     def edit(self, tracks: TrackSet) -> None:
@@ -161,17 +164,14 @@ class SetInterpolation(_Snapshot):
 
 
 @dataclass
-class ScaleOffsetTrack(_Snapshot):
+class ScaleOffsetTrack(_TrackEdit):
     """value -> value * scale + offset for every key of a track."""
 
-    sequence: str
-    dof: str
     scale: float = 1.0
     offset: float = 0.0
 
     def __post_init__(self) -> None:
-        super().__init__(self.sequence)
-        _check_dof(self.dof)
+        super().__post_init__()
         self.text = f"scale/offset {self.dof}"
 
     def edit(self, tracks: TrackSet) -> None:

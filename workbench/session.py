@@ -74,11 +74,9 @@ class Session:
         if torso_boost_l is not None:
             self.torso_boost_l = torso_boost_l
         self.notice = ""
-        layers, rules = (self.sim.layers, self.sim.rules) if hasattr(self, "sim") else ("full", None)
+        layers, rules = self.sim.layers, self.sim.rules  # the control panel's choices survive a reset
         self.sim = self._new_simulation()
-        self.sim.layers = layers
-        if rules is not None:
-            self.sim.rules = rules
+        self.sim.layers, self.sim.rules = layers, rules
 
     def set_target(self, target: Target | None) -> None:
         self.target = target

@@ -186,7 +186,6 @@ class MainWindow(QMainWindow):
 
     def restart(self, torso_boost_l: float | None = None) -> None:
         self.session.reset(torso_boost_l)
-        self.view.scene.session = self.session
 
     def scrub(self, phase: float) -> None:
         """With the simulation paused, show the desired pose at the scrubbed phase."""
@@ -236,7 +235,6 @@ class MainWindow(QMainWindow):
         self.session.set_document(document)
         document.subscribe(lambda _: self._update_title())
         self.timeline.set_document(document)
-        self.view.scene.session = self.session
         self._update_title()
 
     def new_stroke(self) -> None:
