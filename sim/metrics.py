@@ -37,11 +37,12 @@ def tracking_error(record: Record) -> np.ndarray:
     return np.linalg.norm(record.segment_pos[:, HEAD_SEGMENT] - record.target, axis=1)
 
 
-def cycle_starts(record: Record, period_s: float) -> np.ndarray:
-    """Sample index at the start of each stroke cycle (time 0 included)."""
-    n_cycles = int(math.floor(record.time[-1] / period_s + 1e-9)) if len(record.time) else 0
-    starts = [0] + [int(np.searchsorted(record.time, c * period_s)) for c in range(1, n_cycles + 1)]
-    return np.array([s for s in starts if s < len(record.time)], dtype=np.int64)
+def cycle_starts(record: Record) -> np.ndarray:
+    """Sample index at the start of each stroke cycle (the first sample included)."""
+    if not len(record.time):
+        return np.zeros(0, dtype=np.int64)
+    cycle = np.floor(record.phase + 1e-9)
+    return np.concatenate([[0], np.flatnonzero(np.diff(cycle) > 0) + 1]).astype(np.int64)
 
 
 def run_metrics(record: Record, period_s: float, wall_seconds: float, diverged: bool, r0: np.ndarray | None = None) -> dict:
@@ -53,7 +54,7 @@ def run_metrics(record: Record, period_s: float, wall_seconds: float, diverged: 
     heading, pitch, roll = orientation_deg(record.root_mat, r0)
     error = tracking_error(record)
     has_target = len(error) > 0 and not np.isnan(error).all()
-    starts = cycle_starts(record, period_s)
+    starts = cycle_starts(record)
     return {
         "sim_seconds": sim_seconds,
         "wall_seconds": wall_seconds,
@@ -63,7 +64,7 @@ def run_metrics(record: Record, period_s: float, wall_seconds: float, diverged: 
         "mean_depth_m": float(np.mean(-pelvis[:, 2])) if len(pelvis) else 0.0,
         "head_above_water_fraction": float(np.mean(record.segment_pos[:, HEAD_SEGMENT, 2] > 0.0)) if len(pelvis) else 0.0,
         "stroke_period_s": period_s,
-        "cycles": int(math.floor(sim_seconds / period_s + 1e-9)),
+        "cycles": int(math.floor(record.phase[-1] + 1e-9)) if len(record.time) else 0,
         "heading_deg": [round(float(v), 3) for v in heading[starts]],
         "pitch_deg": [round(float(v), 3) for v in pitch[starts]],
         "roll_deg": [round(float(v), 3) for v in roll[starts]],

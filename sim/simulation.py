@@ -8,7 +8,6 @@ GIL, which lets a batch of swimmers run on threads, one per core.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import mujoco
@@ -31,17 +30,21 @@ OK = -1
 # ctypes pointers as globals.
 @numba.njit(cache=True, nogil=True)
 def _advance(
-    step1, step2, mptr, dptr, nsteps, dt, t0, period, weights, tow_speed,
+    step1, step2, mptr, dptr, nsteps, dt, t0, phase0, dphase, weights, tow_speed,
     qpos, qvel, qfrc, xfrc, xpos, xmat, xipos, cvel, subtree_com, geom_xpos, xaxis,
     tracks, pd, fl, steer, sub_frac, q_des, follow,
     seg_geom, record_every, step_index, rec, rec_cursor,
 ):  # fmt: skip
-    """Run nsteps closed-loop steps; return OK or the index of the step that diverged."""
+    """Run nsteps closed-loop steps; return OK or the index of the step that diverged.
+
+    The stroke phase (in cycles) is phase0 + k * dphase at step k: the per-cycle
+    layer sets dphase through the cycle's tempo.
+    """
     nkeys, kphase, kvalue, ktan, kinterp, kcyclic = tracks
     kind, qadr, vadr, first, kp, tmax, axis, lower, upper = pd
     seg_body, face_seg, face_c, face_n, face_f, face_a, ell_c, ell_s, vol, cl, cd, tstep, params, prims = fl
     rules, target, target_vel, hand_body, pron_joint, pron_qpos, pron_dof, elbow_dof, palm = steer
-    rec_t, rec_qpos, rec_qvel, rec_geom, rec_root, rec_frc = rec
+    rec_t, rec_phase, rec_qpos, rec_qvel, rec_geom, rec_root, rec_frc = rec
     root = seg_body[0]
     hand_vel = np.zeros((2, 3))
     wanted = np.zeros(3)
@@ -50,7 +53,7 @@ def _advance(
             qvel[0] = tow_speed
         step1(mptr, dptr)
         now = t0 + k * dt
-        control.desired_pose(nkeys, kphase, kvalue, ktan, kinterp, kcyclic, weights, now / period, lower, upper, q_des)
+        control.desired_pose(nkeys, kphase, kvalue, ktan, kinterp, kcyclic, weights, phase0 + k * dphase, lower, upper, q_des)
         fluid.fluid_forces(
             xpos, xmat, xipos, cvel, subtree_com, seg_body, face_seg, face_c, face_n, face_f, face_a,
             ell_c, ell_s, vol, cl, cd, tstep, params, prims, xfrc, sub_frac, follow,
@@ -69,6 +72,7 @@ def _advance(
         if (step_index + k + 1) % record_every == 0 and rec_cursor[0] < rec_t.shape[0]:
             r = rec_cursor[0]
             rec_t[r] = now + dt
+            rec_phase[r] = phase0 + (k + 1) * dphase
             rec_qpos[r] = qpos
             rec_qvel[r] = qvel
             for s in range(seg_body.shape[0]):
@@ -84,6 +88,7 @@ class Record:
     """What happened, sampled every few steps: the time series behind metrics and plots."""
 
     time: np.ndarray  # (N,)
+    phase: np.ndarray  # (N,) stroke phase in cycles: the cycle's index plus its phase
     qpos: np.ndarray  # (N, nq)
     qvel: np.ndarray  # (N, nv)
     segment_pos: np.ndarray  # (N, 16, 3) box centres
@@ -146,6 +151,9 @@ class Simulation:
         self.follow = np.zeros(3)
         self.target_pos = np.zeros(3)
         self.target_vel = np.zeros(3)
+        self.steps = 0
+        self.cycle = 0
+        self._mark_clock(0.0, 1.0)
         self.set_stroke(self.stroke)
         self.reset()
 
@@ -154,6 +162,7 @@ class Simulation:
         self.stroke = stroke
         self.tracks = control.pack_tracks([stroke.basic] + [stroke.perturbations[n] for n in PERTURBATIONS])
         self.r0 = steering.initial_rotation(stroke.initial["pitch_deg"])
+        self._mark_clock(self.phase, self.tempo)  # a new period applies from this step on
         self.policy = None
         if stroke.calibration is not None:
             self.policy = steering.CyclePolicy(steering.Calibration.from_dict(stroke.calibration), self.r0)
@@ -163,6 +172,9 @@ class Simulation:
         mujoco.mj_resetData(self.model, self.data)
         self.time = 0.0
         self.steps = 0
+        self.cycle = 0
+        self._cycle_due = True
+        self._mark_clock(0.0, 1.0)
         self.divergence: Divergence | None = None
         self.weights[:] = 0.0
         self.data.qpos[0:3] = (0.0, 0.0, -self.stroke.initial["depth_m"])
@@ -170,6 +182,18 @@ class Simulation:
         self.pose_to_qpos(self.desired_pose(0.0), self.data.qpos)
         mujoco.mj_forward(self.model, self.data)
         self._records: list[Record] = []
+
+    @property
+    def phase(self) -> float:
+        """Stroke phase in cycles since the reset: the cycle's index plus its phase."""
+        return self._phase_mark + (self.steps - self._step_mark) * self._dphase
+
+    def _mark_clock(self, phase: float, tempo: float) -> None:
+        """From this step on the stroke runs from `phase` at `tempo` times its own rate."""
+        self.tempo = tempo
+        self._phase_mark = phase
+        self._step_mark = self.steps
+        self._dphase = self.timestep * tempo / self.stroke.period_s
 
     def desired_pose(self, time_s: float) -> np.ndarray:
         """Desired DOF angles (radians) at a stroke time with the current weights, before the rules."""
@@ -202,7 +226,9 @@ class Simulation:
         return self.data.subtree_linvel[self.body.body_ids[0]].copy()
 
     def _start_cycle(self) -> None:
-        """The per-cycle layer: choose this cycle's weights."""
+        """The per-cycle layer: choose this cycle's weights and tempo."""
+        self._cycle_due = False
+        self._mark_clock(float(self.cycle), 1.0)
         if self.fixed_weights is not None:
             self.weights[:] = [self.fixed_weights.get(n, 0.0) for n in PERTURBATIONS]
             return
@@ -220,7 +246,16 @@ class Simulation:
         if last_cycle is not None and len(last_cycle.time):
             _, pitches, rolls = orientation_deg(last_cycle.root_mat, self.r0)
             pitch, roll = float(np.mean(pitches)), float(np.mean(rolls))
-        self.weights[:] = self.policy.weights(self.data.xmat[root], com, speed, self.target.position(self.time), pitch, roll)
+        target_pos, target_vel = self._target_state()
+        ahead = target_pos + self.stroke.period_s * target_vel  # where the target will be when this cycle ends
+        self.weights[:] = self.policy.weights(self.data.xmat[root], com, speed, ahead, pitch, roll)
+        self._mark_clock(float(self.cycle), self.policy.tempo(com, target_pos, target_vel, self.stroke.steering["tempo_min"]))
+
+    def _target_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """The target's position and velocity now (central difference over 0.1 s)."""
+        h, t = 0.05, self.time
+        before = max(0.0, t - h)
+        return self.target.position(t), (self.target.position(t + h) - self.target.position(before)) / (t + h - before)
 
     def _kernel_args(self):
         d, g, pd, t, h = self.data, self.geometry, self.pd, self.tracks, self.hands
@@ -239,40 +274,41 @@ class Simulation:
     def _new_record(self, n: int) -> Record:
         m = self.model
         return Record(
-            time=np.zeros(n), qpos=np.zeros((n, m.nq)), qvel=np.zeros((n, m.nv)),
+            time=np.zeros(n), phase=np.zeros(n), qpos=np.zeros((n, m.nq)), qvel=np.zeros((n, m.nv)),
             segment_pos=np.zeros((n, len(SEGMENTS), 3)), root_mat=np.zeros((n, 9)),
             segment_force=np.zeros((n, len(SEGMENTS), 6)), target=np.full((n, 3), np.nan),
             weights=np.zeros((n, len(PERTURBATIONS))),
         )  # fmt: skip
 
     def _steps_to_next_cycle(self) -> int:
-        next_cycle = math.floor(self.steps * self.timestep / self.stroke.period_s + 1e-9) + 1
-        return max(1, int(round(next_cycle * self.stroke.period_s / self.timestep)) - self.steps)
+        end = self._step_mark + max(1, int(round((self.cycle + 1 - self._phase_mark) / self._dphase)))
+        return end - self.steps
 
     def advance(self, nsteps: int, tow_speed: float = -1.0) -> bool:
-        """Step nsteps times, choosing weights at each cycle start; False if it diverged."""
+        """Step nsteps times, choosing weights and tempo at each cycle start; False if it diverged."""
         while nsteps > 0:
             if self.divergence is not None:
                 return False
-            if abs(self.time / self.stroke.period_s - round(self.time / self.stroke.period_s)) * self.stroke.period_s < 0.5 * self.timestep:
+            if self._cycle_due:
                 self._start_cycle()
             n = min(nsteps, self._steps_to_next_cycle())
             self._advance_chunk(n, tow_speed)
             nsteps -= n
+            if self._steps_to_next_cycle() <= 0:
+                self.cycle += 1
+                self._cycle_due = True
         return self.divergence is None
 
     def _advance_chunk(self, nsteps: int, tow_speed: float) -> None:
         if self.target is not None:
-            self.target_pos[:] = self.target.position(self.time)
-            h = 0.05
-            self.target_vel[:] = (self.target.position(self.time + h) - self.target.position(max(0.0, self.time - h))) / (self.time + h - max(0.0, self.time - h))
+            self.target_pos[:], self.target_vel[:] = self._target_state()
         nrec = (self.steps + nsteps) // self.record_every - self.steps // self.record_every
         rec = self._new_record(nrec)
         cursor = np.zeros(1, dtype=np.int64)
         state, tracks, pdt, fl, steer = self._kernel_args()
-        rec_arrays = (rec.time, rec.qpos, rec.qvel, rec.segment_pos, rec.root_mat, rec.segment_force)
+        rec_arrays = (rec.time, rec.phase, rec.qpos, rec.qvel, rec.segment_pos, rec.root_mat, rec.segment_force)
         result = _advance(
-            mujoco_c.mj_step1, mujoco_c.mj_step2, self.model._address, self.data._address, nsteps, self.timestep, self.time, self.stroke.period_s,
+            mujoco_c.mj_step1, mujoco_c.mj_step2, self.model._address, self.data._address, nsteps, self.timestep, self.time, self.phase, self._dphase,
             self.weights, tow_speed, *state, tracks, pdt, fl, steer, self.sub_frac, self.q_des, self.follow,
             self.body.geom_ids, self.record_every, self.steps, rec_arrays, cursor,
         )  # fmt: skip

@@ -37,6 +37,8 @@ MAX_PALM_TURN_RAD = math.radians(60.0)
 ATTITUDE_GAIN = 0.5
 CLOSE_IN_S = 3.0  # the continuous layer wants to close the gap to the target in this time
 CLOSING_SPEED_SCALE = 0.2  # m/s of missing closing speed that makes the rules act fully
+FOLLOW_GAP_M = 0.5  # the per-cycle layer's tempo keeps the pelvis this far behind the target
+SPEED_TEMPO_EXPONENT = 1.5  # cruising speed ~ tempo ** 1.5 (breaststroke, 0.5 <= tempo <= 1)
 MIN_HAND_SPEED = 0.1  # m/s: slower than this a hand's flow direction means little
 
 
@@ -121,6 +123,21 @@ class CyclePolicy:
             axis, sign = SEQUENCE_AXIS[name]
             out[i] = self.calibration.weight_for(name, sign * wanted[axis], speed)
         return out
+
+    def tempo(self, com: np.ndarray, target: np.ndarray, target_vel: np.ndarray, tempo_min: float) -> float:
+        """The stroke's rate for the coming cycle, as a fraction of its own (tempo_min..1).
+
+        A stroke faster than its target overshoots it and must loop back; swimmers
+        slow their stroke rate instead.  The wanted speed is the target's plus the
+        gap beyond FOLLOW_GAP_M closed in CLOSE_IN_S, and speed goes with tempo
+        to the power SPEED_TEMPO_EXPONENT (measured on the breaststroke).
+        """
+        if tempo_min >= 1.0:
+            return 1.0
+        cruise = max(self.calibration.speeds_mps)
+        gap = math.hypot(*(target[:2] - com[:2]))
+        wanted = math.hypot(*target_vel[:2]) + (gap - FOLLOW_GAP_M) / CLOSE_IN_S
+        return float(np.clip((max(wanted, 0.0) / cruise) ** (1.0 / SPEED_TEMPO_EXPONENT), tempo_min, 1.0))
 
 
 def parse_weights(text: str) -> dict[str, float]:

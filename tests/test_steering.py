@@ -120,6 +120,28 @@ def test_a_calibrated_stroke_closes_on_a_target_to_its_side(name):
     assert sim.metrics()["tracking_error_final_m"] < 2.5
 
 
+def test_the_breaststroke_tracks_a_figure_eight():
+    sim = Simulation(load_stroke(resolve_stroke("breaststroke")), target=FigureEightTarget(12, 6, 90))
+    sim.run(180.0)
+    assert sim.metrics()["tracking_error_mean_m"] <= 2.0
+
+
+def test_behind_a_slower_target_the_stroke_slows_its_rate_to_keep_pace():
+    stroke = load_stroke(resolve_stroke("breaststroke"))
+    paced = Simulation(stroke.copy(), target=LineTarget(0.3))
+    paced.run(60.0)
+    stroke.steering["tempo_min"] = 1.0  # the stroke's own rate, always
+    unpaced = Simulation(stroke, target=LineTarget(0.3))
+    unpaced.run(60.0)
+    assert unpaced.metrics()["cycles"] == int(60.0 / stroke.period_s)
+    assert paced.metrics()["cycles"] < 0.85 * unpaced.metrics()["cycles"]
+    record = paced.record()
+    late = record.time > 30.0
+    speed = np.polyfit(record.time[late], record.qpos[late, 0], 1)[0]
+    assert abs(speed - 0.3) < 0.05, f"kept {speed:.2f} m/s behind a 0.3 m/s target"
+    assert paced.metrics()["tracking_error_mean_m"] < 0.5 * unpaced.metrics()["tracking_error_mean_m"]
+
+
 @functools.lru_cache(maxsize=None)
 def _cross_current(layers: str) -> float:
     sim = Simulation(load_stroke(resolve_stroke("breaststroke")), fluid=FluidParams(current=(0.0, 0.3, 0.0)), target=LineTarget(0.3), layers=layers)

@@ -233,6 +233,8 @@ BAD_INPUTS = {
     "initial typo": (edit(set_in(lambda d: d["initial"], "depth", 1.0)), ["initial.depth: unknown field", "'depth_m'"]),
     "initial null": (edit(set_in(lambda d: d["initial"], "pitch_deg", None)),
                      ["initial.pitch_deg: expected a number, got null"]),
+    "tempo out of range": (edit(set_in(top, "steering", {"tempo_min": 0.0})),
+                           ["steering.tempo_min: expected a fraction in [0.2, 1], got 0"]),
     "calibration number": (edit(set_in(top, "calibration", 3)), ["calibration: expected an object or null, got 3"]),
     "metadata list": (edit(set_in(top, "metadata", [])), ["metadata: expected an object, got an array"]),
     "metadata NaN": (VALID_TEXT.replace('"revision": 3', '"revision": NaN'),

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sim.metrics import orientation_deg
+from sim.metrics import cycle_starts, orientation_deg
 from sim.simulation import Simulation
 from sim.steering import SEQUENCE_AXIS, Calibration
 from sim.stroke import PERTURBATIONS, Stroke
@@ -47,8 +47,7 @@ def _measure(stroke: Stroke, run: Run) -> dict:
     if sim.divergence is not None:
         raise RuntimeError(sim.divergence.message())
     heading, pitch, roll = orientation_deg(record.root_mat, sim.r0)
-    starts = [int(np.searchsorted(record.time, c * stroke.period_s)) for c in range(SETTLE_CYCLES, CYCLES)]
-    starts = [min(i, len(record.time) - 1) for i in starts]
+    starts = cycle_starts(record)[SETTLE_CYCLES:CYCLES]
     settled = record.time >= SETTLE_CYCLES * stroke.period_s
     xy = record.qpos[settled, :2]
     span = record.time[settled][-1] - record.time[settled][0]

@@ -112,8 +112,8 @@ class Session:
         error = None
         if sim.target is not None:
             error = float(np.linalg.norm(head - sim.target.position(sim.time)))
-        return Hud(sim.time, float(np.linalg.norm(velocity)), float(-data.qpos[2]), int(sim.time / sim.stroke.period_s), float(heading[0]), error)
+        return Hud(sim.time, float(np.linalg.norm(velocity)), float(-data.qpos[2]), sim.cycle, float(heading[0]), error)
 
     def phase(self) -> float:
         """Where in its cycle the swimmer is (0..1): the timeline's playhead."""
-        return (self.sim.time / self.sim.stroke.period_s) % 1.0
+        return self.sim.phase % 1.0

@@ -82,7 +82,7 @@ class ControlPanel(QWidget):
         layout.addWidget(self.layers)
         layout.addWidget(self.palm)
         layout.addWidget(self.reach)
-        layout.addWidget(QLabel("per-cycle weights"))
+        layout.addWidget(QLabel("per-cycle weights and tempo"))
         layout.addWidget(self.weights)
         self.show_weights()
 
@@ -92,8 +92,9 @@ class ControlPanel(QWidget):
         sim.rules = tuple(r for r, box in (("palm", self.palm), ("reach", self.reach)) if box.isChecked())
 
     def show_weights(self) -> None:
-        w = self.session.sim.weights
-        self.weights.setText("\n".join(f"{name:11s} {value:5.2f}" for name, value in zip(PERTURBATIONS, w)))
+        sim = self.session.sim
+        lines = [f"{name:11s} {value:5.2f}" for name, value in zip(PERTURBATIONS, sim.weights)]
+        self.weights.setText("\n".join(lines + [f"{'tempo':11s} {sim.tempo:5.2f}"]))
 
 
 class PlotsPanel(QWidget):
@@ -165,7 +166,7 @@ class PlotsPanel(QWidget):
         for i, axis in enumerate("xyz"):
             self.lines[f"F{axis}"].set_data(t, record.segment_force[recent, hand, i])
         heading, pitch, roll = orientation_deg(record.root_mat, sim.r0)
-        starts = cycle_starts(record, sim.stroke.period_s)
+        starts = cycle_starts(record)
         for values, name in ((heading, "heading"), (pitch, "pitch"), (roll, "roll")):
             self.lines[name].set_data(np.arange(len(starts)), values[starts])
         for ax in self.axes:
