@@ -7,6 +7,10 @@ class SwimbenchError(Exception):
     """A user-facing error: str() is one line saying what is wrong, where, and how to fix it."""
 
 
+class Cancelled(SwimbenchError):
+    """Long work stopped because the user asked it to."""
+
+
 class StrokeFileError(SwimbenchError):
     """A stroke file (or stroke document) that cannot be read, validated or written.
 

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 from PyQt5.QtCore import QPoint, Qt
-from PyQt5.QtWidgets import QMessageBox
+from PyQt5.QtWidgets import QApplication, QMessageBox
 
 from qt_input import drag
 from sim.stroke import load_stroke, resolve_stroke
@@ -139,3 +139,24 @@ def test_targets_can_be_chosen_as_on_the_command_line(window, tmp_path):
     np.testing.assert_allclose(window.session.sim.target.position(5.0), [3.0, 2.0, -0.3])
     assert not window.set_target_spec("circle:3")
     assert "Cannot use that target" in window.questions[-1][0]
+
+
+def test_a_new_stroke_is_calibrated_in_the_app_as_one_undoable_edit(window, qtbot):
+    window.new_stroke()
+    qtbot.waitUntil(lambda: "Calibrate" in window.session.notice, timeout=20000)  # it cannot steer yet, and says how to
+    assert window.session.sim.layers == "basic"
+    window.calibrate_stroke()
+    qtbot.waitUntil(lambda: window.document.stroke.calibration is not None, timeout=300000)
+    assert window.session.notice == "" and window.session.sim.layers == "full"
+    window.undo_stack.undo()
+    assert window.document.stroke.calibration is None
+
+
+def test_a_cancelled_calibration_changes_nothing(window, qtbot):
+    window.document.stroke.calibration = None
+    job = window.calibrate_stroke()
+    job.requestInterruption()
+    qtbot.waitUntil(job.isFinished, timeout=60000)
+    QApplication.processEvents()  # deliver whatever the job sent before it stopped
+    assert window.document.stroke.calibration is None
+    assert window.undo_stack.count() == 0

@@ -10,7 +10,7 @@ from sim.body import JOINTS
 from sim.stroke import TrackSet, load_stroke, resolve_stroke
 from workbench.document import DeleteKeys, Document, SetKey
 from qt_input import drag, mouse_move
-from workbench.ui.timeline import CURVE_COLORS, PLAYHEAD_COLOR, SELECTED_COLOR, DocumentCommand, TimelineEditor
+from workbench.ui.timeline import CURVE_COLORS, LIMITS, PLAYHEAD_COLOR, SELECTED_COLOR, DocumentCommand, TimelineEditor
 
 
 @pytest.fixture
@@ -168,6 +168,15 @@ def test_dragging_a_key_in_the_curve_view_changes_its_value(editor, doc, stack, 
     assert stack.count() == 1
     stack.undo()
     assert doc.stroke == before
+
+
+def test_a_curve_drag_stops_at_the_joint_limit(editor, doc, stack, qtbot):
+    editor.select_dofs(["neck_flex"])
+    curve = editor.curve_view
+    start = curve.key_point("neck_flex", 0.3)
+    drag(qtbot, curve, start, QPoint(start.x(), -5000))  # far past the top of the view
+    upper = LIMITS["neck_flex"][1]
+    assert value_at(doc, "neck_flex", 0.3) == pytest.approx(upper)
 
 
 # ---------------------------------------------------------------- keyboard

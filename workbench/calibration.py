@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sim.errors import Cancelled
 from sim.metrics import cycle_starts, orientation_deg
 from sim.simulation import Simulation
 from sim.steering import SEQUENCE_AXIS, Calibration
@@ -59,12 +60,14 @@ def _measure(stroke: Stroke, run: Run) -> dict:
     }
 
 
-def calibrate(stroke: Stroke, typical_speed: float | None = None, workers: int | None = None, progress=None) -> dict:
+def calibrate(stroke: Stroke, typical_speed: float | None = None, workers: int | None = None, progress=None, cancelled=None) -> dict:
     """Run the sweep and return the stroke's calibration (a JSON-ready dict).
 
     `typical_speed` is the stroke's cruising speed (measured from a run of the
     basic stroke when not given); the sweep starts the swimmer at 0, half and
-    all of it.  Runs go on `workers` threads (default: every core).
+    all of it.  Runs go on `workers` threads (default: every core).  When
+    `cancelled()` turns true, the runs not yet started are dropped and
+    Cancelled is raised.
     """
     workers = workers or os.cpu_count() or 1
     if typical_speed is None:
@@ -75,6 +78,8 @@ def calibrate(stroke: Stroke, typical_speed: float | None = None, workers: int |
 
     def work(run: Run) -> dict:
         nonlocal done
+        if cancelled is not None and cancelled():
+            raise Cancelled("calibration cancelled")
         result = _measure(stroke, run)
         done += 1
         if progress is not None:

@@ -215,6 +215,22 @@ class SetPeriod(Command):
         stroke.period_s = self._before
 
 
+@dataclass
+class SetCalibration(Command):
+    """A new calibration of the per-cycle layer (from `calibrate`), or None to drop it."""
+
+    calibration: dict | None
+    text: str = "calibrate the per-cycle layer"
+    _before: dict | None = field(default=None, init=False)
+
+    def apply(self, stroke: Stroke) -> None:
+        self._before = stroke.calibration
+        stroke.calibration = copy.deepcopy(self.calibration)
+
+    def revert(self, stroke: Stroke) -> None:
+        stroke.calibration = self._before
+
+
 Observer = Callable[["Document"], None]
 
 

@@ -18,6 +18,7 @@ from sim.errors import SwimbenchError
 from sim.fluid import FluidParams
 from sim.metrics import orientation_deg
 from sim.simulation import Simulation
+from sim.steering import RULES
 from sim.targets import FigureEightTarget, Target
 
 from .document import Document
@@ -39,8 +40,8 @@ class Hud:
 
     def line(self) -> str:
         error = "-" if self.tracking_error_m is None else f"{self.tracking_error_m:.2f} m"
-        return (f"t {self.time_s:6.1f} s   speed {self.speed_mps:4.2f} m/s   depth {self.depth_m:4.2f} m   "
-                f"cycle {self.cycle:3d}   heading {self.heading_deg:6.1f} deg   tracking error {error}")  # fmt: skip
+        return (f"t {self.time_s:.1f} s | speed {self.speed_mps:.2f} m/s | depth {self.depth_m:.2f} m | "
+                f"cycle {self.cycle} | heading {self.heading_deg:.1f}° | tracking error {error}")  # fmt: skip
 
 
 class Session:
@@ -54,11 +55,13 @@ class Session:
         self.speed = 1.0
         self.playing = True
         self.notice = ""
+        self.layers, self.rules = "full", RULES  # the control panel's choices: they survive a reset
         self.sim = self._new_simulation()
         document.subscribe(self._document_changed)
 
     def _new_simulation(self) -> Simulation:
-        return Simulation(self.document.stroke.copy(), fluid=self.fluid, target=self.target, torso_boost_l=self.torso_boost_l)
+        return Simulation(self.document.stroke.copy(), fluid=self.fluid, target=self.target, torso_boost_l=self.torso_boost_l,
+                          layers=self.layers, rules=self.rules)  # fmt: skip
 
     def set_document(self, document: Document) -> None:
         """Swim another document's stroke, from rest."""
@@ -68,15 +71,21 @@ class Session:
 
     def _document_changed(self, document: Document) -> None:
         self.sim.set_stroke(document.stroke.copy())
+        if self.notice and document.stroke.calibration is not None:  # calibrated now: steer again
+            self.set_control(self.layers, self.rules)
+
+    def set_control(self, layers: str, rules: tuple[str, ...]) -> None:
+        """The control layers and continuous rules in use, from now on."""
+        self.layers, self.rules = layers, rules
+        self.notice = ""
+        self.sim.layers, self.sim.rules = layers, rules
 
     def reset(self, torso_boost_l: float | None = None) -> None:
         """Back to rest with the current stroke, fluid and target (and body, if the boost changes)."""
         if torso_boost_l is not None:
             self.torso_boost_l = torso_boost_l
         self.notice = ""
-        layers, rules = self.sim.layers, self.sim.rules  # the control panel's choices survive a reset
         self.sim = self._new_simulation()
-        self.sim.layers, self.sim.rules = layers, rules
 
     def set_target(self, target: Target | None) -> None:
         self.target = target
@@ -94,7 +103,7 @@ class Session:
                 return self.sim.divergence is None
             return self.sim.advance(max(1, int(round(wall_seconds * self.speed / self.sim.timestep))))
         except SwimbenchError as e:  # an uncalibrated stroke cannot steer: swim it plain, and say so
-            self.notice = f"{e}; swimming the basic stroke"
+            self.notice = f"{e}, or Stroke > Calibrate here; swimming the basic stroke meanwhile"
             self.sim.layers = "basic"
             return True
 

@@ -18,12 +18,14 @@ from sim.control import dof_angles
 from sim.errors import SwimbenchError
 from sim.stroke import SUFFIX, Stroke, resolve_stroke, save_stroke
 from sim.targets import FigureEightTarget, FixedTarget, LineTarget, parse_target
-from workbench.document import Document
+from workbench.calibration import calibrate
+from workbench.document import Document, SetCalibration
 from workbench.session import SPEEDS, Session
 
 from .panels import ControlPanel, EnvironmentPanel, PlotsPanel
+from .jobs import Job, start_job
 from .sim_view import SimulationView
-from .timeline import TimelineEditor
+from .timeline import DocumentCommand, TimelineEditor
 
 FRAME_MS = 25  # aim above 30 frames a second: frames take 15-20 ms to make
 PLOT_EVERY_FRAMES = 60  # every 2 s: a plot redraw costs several frames
@@ -52,12 +54,13 @@ class MainWindow(QMainWindow):
         self.session = Session(self.document)
         self.settings = QSettings("swimbench", "workbench")
         self.frames = 0
+        self.job: Job | None = None  # the long work running, if any
         self._last_tick = time.perf_counter()
         self.fps = 0.0
 
         self.view = SimulationView(self.session)
         self.hud = QLabel()
-        self.hud.setStyleSheet("font-family: monospace;")
+        self.hud.setStyleSheet("font-family: monospace; padding: 2px 6px;")
         self.hud.setSizePolicy(QSizePolicy.Ignored, QSizePolicy.Preferred)  # a long line must not widen the window
         self.timeline = TimelineEditor(self.document, self.undo_stack)
         self.timeline.scrubbed.connect(self.scrub)
@@ -70,17 +73,15 @@ class MainWindow(QMainWindow):
         splitter = QSplitter(Qt.Vertical)
         splitter.addWidget(top)
         splitter.addWidget(self.timeline)
-        splitter.setSizes([480, 420])
+        splitter.setSizes([400, 500])
         self.setCentralWidget(splitter)
 
         self.environment = EnvironmentPanel(self.session, restart=self.restart)
         self.control = ControlPanel(self.session)
         self.plots = PlotsPanel(self.session)
-        for title, widget, area in (("Environment", self.environment, Qt.RightDockWidgetArea), ("Control", self.control, Qt.RightDockWidgetArea), ("Plots", self.plots, Qt.LeftDockWidgetArea)):
-            dock = QDockWidget(title, self)
-            dock.setObjectName(title)
-            dock.setWidget(widget)
-            self.addDockWidget(area, dock)
+        self.panels: list[QDockWidget] = []
+        for title, widget in (("Plots", self.plots), ("Environment", self.environment), ("Control", self.control)):
+            self.add_panel(title, widget)
 
         self._build_actions()
         self.document.subscribe(lambda _: self._update_title())
@@ -92,6 +93,18 @@ class MainWindow(QMainWindow):
         self.autosave_timer.timeout.connect(self.autosave)
         self.autosave_timer.start(AUTOSAVE_MS)
         self.resize(1400, 900)
+
+    def add_panel(self, title: str, widget: QWidget) -> QDockWidget:
+        """A panel as a tab on the right, so the swimmer and the timeline keep the width."""
+        dock = QDockWidget(title, self)
+        dock.setObjectName(title)
+        dock.setWidget(widget)
+        self.addDockWidget(Qt.RightDockWidgetArea, dock)
+        if self.panels:
+            self.tabifyDockWidget(self.panels[0], dock)
+        self.panels.append(dock)
+        self.panels[0].raise_()
+        return dock
 
     def showEvent(self, event) -> None:  # noqa: N802 - Qt's name
         super().showEvent(event)
@@ -123,6 +136,8 @@ class MainWindow(QMainWindow):
         edit.addAction(undo)
         edit.addAction(redo)
         self._action(edit, "Key the swimmer's current pose", self.key_current_pose)
+        stroke = self.menuBar().addMenu("&Stroke")
+        self._action(stroke, "&Calibrate the per-cycle layer...", self.calibrate_stroke)
 
         bar = QToolBar("Simulation", self)
         bar.setObjectName("simulation")
@@ -159,7 +174,7 @@ class MainWindow(QMainWindow):
             self.on_divergence()
         self.view.refresh()
         notice = f"\n{self.session.notice}" if self.session.notice else ""
-        self.hud.setText(f"{self.session.hud().line()}   {self.fps:4.0f} fps{notice}")
+        self.hud.setText(f"{self.session.hud().line()} | {self.fps:3.0f} fps{notice}")
         self.timeline.set_playhead(self.session.phase())
         self.plots.sample()
         self.frames += 1
@@ -198,6 +213,21 @@ class MainWindow(QMainWindow):
         """Key the selected DOFs at the playhead with the swimmer's actual angles."""
         angles = np.degrees(dof_angles(self.session.sim.model, self.session.sim.data.qpos)[0])
         self.timeline.add_keys_from_pose(dict(zip(DOF_NAMES, angles.tolist())))
+
+    def calibrate_stroke(self) -> Job:
+        """The calibration sweep on a worker thread; its result is one undoable edit."""
+        document, stroke = self.document, self.document.stroke.copy()
+        job = start_job(self, "Calibrating the per-cycle layer: weight against turn at three speeds...",
+                        lambda progress, cancelled: calibrate(stroke, progress=progress, cancelled=cancelled))  # fmt: skip
+
+        def calibrated(calibration: dict) -> None:
+            if self.document is document:  # not if another stroke was opened meanwhile
+                self.undo_stack.push(DocumentCommand(document, SetCalibration(calibration)))
+
+        job.succeeded.connect(calibrated)
+        job.failed.connect(lambda message: self.ask("Calibration failed", message, QMessageBox.Ok))
+        self.job = job
+        return job
 
     def choose_target(self, name: str) -> None:
         if name in TARGETS:
@@ -290,6 +320,9 @@ class MainWindow(QMainWindow):
     def closeEvent(self, event) -> None:  # noqa: N802 - Qt's name
         if self.maybe_save():
             autosave_path().unlink(missing_ok=True)
+            if self.job is not None:
+                self.job.requestInterruption()
+                self.job.wait()
             self.timer.stop()
             self.view.scene.close()
             event.accept()

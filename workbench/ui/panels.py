@@ -87,9 +87,8 @@ class ControlPanel(QWidget):
         self.show_weights()
 
     def apply(self) -> None:
-        sim = self.session.sim
-        sim.layers = self.layers.currentText()
-        sim.rules = tuple(r for r, box in (("palm", self.palm), ("reach", self.reach)) if box.isChecked())
+        rules = tuple(r for r, box in (("palm", self.palm), ("reach", self.reach)) if box.isChecked())
+        self.session.set_control(self.layers.currentText(), rules)
 
     def show_weights(self) -> None:
         sim = self.session.sim

@@ -144,7 +144,21 @@ class TimelineState:
         return self.moved_selection(self.drag[0])
 
     def move_commands(self, dphase: float, dvalue: float) -> list[MoveKeys]:
-        return [MoveKeys(self.sequence, dof, phases, dphase, dvalue) for dof, phases in self.selected_by_dof().items()]
+        return [MoveKeys(self.sequence, dof, phases, dphase, self._within_limits(dvalue)) for dof, phases in self.selected_by_dof().items()]
+
+    def _within_limits(self, dvalue: float) -> float:
+        """A basic-stroke drag stops where a selected key meets its joint's limit.
+
+        Perturbations are offsets from the basic stroke, so no absolute limit applies to them.
+        """
+        if self.sequence != BASIC:
+            return dvalue
+        tracks = self.tracks()
+        for dof, phase in self._existing(self.selected_keys):
+            value = next(k.value for k in tracks[dof].keys if k.phase == phase)
+            lower, upper = LIMITS[dof]
+            dvalue = min(max(dvalue, min(lower - value, 0.0)), max(upper - value, 0.0))
+        return dvalue
 
 
 # --------------------------------------------------------------- undo glue
@@ -740,9 +754,9 @@ class TimelineEditor(QWidget):
         body = QSplitter(Qt.Vertical)
         body.addWidget(sheet)
         body.addWidget(self.curve_view)
-        body.setStretchFactor(0, 3)
-        body.setStretchFactor(1, 2)
-        body.setSizes([300, 200])
+        body.setStretchFactor(0, 1)
+        body.setStretchFactor(1, 1)
+        body.setSizes([250, 250])
         layout = QVBoxLayout(self)
         layout.setContentsMargins(0, 0, 0, 0)
         layout.setSpacing(0)
