@@ -7,6 +7,10 @@ class SwimbenchError(Exception):
     """A user-facing error: str() is one line saying what is wrong, where, and how to fix it."""
 
 
+class NotCalibrated(SwimbenchError):
+    """The per-cycle layer was asked to steer a stroke that has no calibration."""
+
+
 class Cancelled(SwimbenchError):
     """Long work stopped because the user asked it to."""
 

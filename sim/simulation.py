@@ -17,7 +17,7 @@ import numpy as np
 from . import control, fluid, mujoco_c, steering
 from .metrics import orientation_deg, run_metrics
 from .body import DOFS, SEGMENTS, BodyModel
-from .errors import SwimbenchError
+from .errors import NotCalibrated, SwimbenchError
 from .stroke import PERTURBATIONS, Stroke
 from .targets import Target
 
@@ -236,7 +236,7 @@ class Simulation:
         if self.layers == "basic" or self.target is None:
             return
         if self.policy is None:
-            raise SwimbenchError(f"stroke '{self.stroke.name}' has no calibration for the per-cycle layer; run `swimbench calibrate {self.stroke.name}`")
+            raise NotCalibrated(f"stroke '{self.stroke.name}' has no calibration for the per-cycle layer; run `swimbench calibrate {self.stroke.name}`")
         root = self.body.body_ids[0]
         mujoco.mj_forward(self.model, self.data)
         com = self.data.subtree_com[root].copy()

@@ -129,7 +129,7 @@ class MoveKeys(_TrackEdit):
         rest = [k for k in track.keys if k not in chosen]
         track.keys[:] = rest
         for k in chosen:
-            _insert(track, Key(wrap_phase(k.phase + self.dphase), k.value + self.dvalue, k.interp))
+            _insert(track, Key(wrap_phase(k.phase + self.dphase), round(k.value + self.dvalue, 9), k.interp))  # no float noise in the file
 
 
 @dataclass

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sim.body import HEAD, SEGMENT_NAMES
-from sim.errors import SwimbenchError
+from sim.errors import NotCalibrated
 from sim.fluid import FluidParams
 from sim.metrics import orientation_deg
 from sim.simulation import Simulation
@@ -102,8 +102,8 @@ class Session:
                     pass
                 return self.sim.divergence is None
             return self.sim.advance(max(1, int(round(wall_seconds * self.speed / self.sim.timestep))))
-        except SwimbenchError as e:  # an uncalibrated stroke cannot steer: swim it plain, and say so
-            self.notice = f"{e}, or Stroke > Calibrate here; swimming the basic stroke meanwhile"
+        except NotCalibrated:  # an uncalibrated stroke cannot steer: swim it plain, and say so
+            self.notice = f"'{self.sim.stroke.name}' has no calibration, so it swims its basic stroke; Stroke > Calibrate lets it steer"
             self.sim.layers = "basic"
             return True
 

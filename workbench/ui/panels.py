@@ -147,7 +147,7 @@ class PlotsPanel(QWidget):
         sim = self.session.sim
         d = DOF_NAMES.index(self.dof.currentText())
         self.desired.append((sim.time, float(np.degrees(sim.q_des[d]))))
-        self.desired = [x for x in self.desired[-1500:] if x[0] > sim.time - self.WINDOW_S]
+        self.desired = [x for x in self.desired[-1500:] if sim.time - self.WINDOW_S < x[0] <= sim.time]  # a reset starts afresh
 
     def redraw(self) -> None:
         sim = self.session.sim
