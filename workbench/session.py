@@ -40,8 +40,8 @@ class Hud:
 
     def line(self) -> str:
         error = "-" if self.tracking_error_m is None else f"{self.tracking_error_m:.2f} m"
-        return (f"t {self.time_s:.1f} s | speed {self.speed_mps:.2f} m/s | depth {self.depth_m:.2f} m | "
-                f"cycle {self.cycle} | heading {self.heading_deg:.1f}° | tracking error {error}")  # fmt: skip
+        return (f"t {self.time_s:.1f} s  speed {self.speed_mps:.2f} m/s  depth {self.depth_m:.2f} m  "
+                f"cycle {self.cycle}  heading {self.heading_deg:.1f}°  tracking error {error}")  # fmt: skip
 
 
 class Session:
