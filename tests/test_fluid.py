@@ -247,19 +247,8 @@ def test_fully_wet_and_fully_dry():
             assert fluid.ellipsoid_buoyancy(deep, R, semi, method, cob) == 1.0
             np.testing.assert_allclose(cob, deep, atol=1e-12)  # the centre of a whole ellipsoid
             dry = np.array([0.3, -0.2, reach + 1e-6])
-            assert fluid.ellipsoid_buoyancy(dry, R, semi, method, cob) == pytest.approx(0.0, abs=1e-12)
-
-
-def test_a_dry_ellipsoid_is_exactly_dry():
-    rng = np.random.default_rng(8)
-    semi = np.array([0.2, 0.1, 0.05])
-    cob = np.empty(3)
-    fractions = []
-    for _ in range(10):
-        R = random_rotation(rng)
-        dry = np.array([0.3, -0.2, _reach(R, semi) + 1e-6])
-        fractions.append(fluid.ellipsoid_buoyancy(dry, R, semi, fluid.BUOYANCY_EXACT, cob))
-    assert all(f == 0.0 for f in fractions), fractions
+            wet = fluid.ellipsoid_buoyancy(dry, R, semi, method, cob)
+            assert wet == (0.0 if method == fluid.BUOYANCY_EXACT else pytest.approx(0.0, abs=1e-12))  # exact: not even nearly wet
 
 
 # ---------------------------------------------------------------- a floating box
