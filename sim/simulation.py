@@ -222,7 +222,11 @@ class Simulation:
         ])  # fmt: skip
 
     def com_velocity(self) -> np.ndarray:
-        """Velocity of the whole body's centre of mass."""
+        """Velocity of the whole body's centre of mass (after kinematics, e.g. mj_forward).
+
+        MuJoCo fills subtree_linvel only on request: mj_subtreeVel does it.
+        """
+        mujoco.mj_subtreeVel(self.model, self.data)
         return self.data.subtree_linvel[self.body.body_ids[0]].copy()
 
     def _start_cycle(self) -> None:

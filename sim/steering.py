@@ -37,7 +37,7 @@ MAX_PALM_TURN_RAD = math.radians(60.0)
 ATTITUDE_GAIN = 0.5
 CLOSE_IN_S = 3.0  # the continuous layer wants to close the gap to the target in this time
 CLOSING_SPEED_SCALE = 0.2  # m/s of missing closing speed that makes the rules act fully
-FOLLOW_GAP_M = 0.5  # the per-cycle layer's tempo keeps the pelvis this far behind the target
+FOLLOW_GAP_M = 1.0  # the per-cycle layer's tempo keeps the pelvis this far behind the target (the head is 0.6 m ahead of it)
 SPEED_TEMPO_EXPONENT = 1.5  # cruising speed ~ tempo ** 1.5 (breaststroke, 0.5 <= tempo <= 1)
 MIN_HAND_SPEED = 0.1  # m/s: slower than this a hand's flow direction means little
 
