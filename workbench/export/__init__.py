@@ -1,0 +1,63 @@
+"""Export of a stroke's motion to other runtimes, and import of key poses from animation clips.
+
+`export_stroke` bakes the motion (`motion.bake`) and writes it in one of
+FORMATS; `importer.import_clip` reads a BVH or glTF clip back into a stroke.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+
+from sim.errors import SwimbenchError
+from sim.stroke import Stroke
+
+from .bvh import write_bvh
+from .csv import write_csv
+from .gltf import write_glb, write_gltf
+from .mjcf import write_mjcf
+from .motion import Cancelled, Motion, bake
+
+FORMATS: dict[str, Callable[[Motion, Path], None]] = {
+    "gltf": write_gltf,
+    "glb": write_glb,
+    "bvh": write_bvh,
+    "mjcf": write_mjcf,
+    "csv": write_csv,
+}
+SUFFIXES = {"gltf": ".gltf", "glb": ".glb", "bvh": ".bvh", "mjcf": ".xml", "csv": ".csv"}
+BAKE_SHARE = 0.9  # of the progress bar; writing the file is the rest
+
+__all__ = ["FORMATS", "SUFFIXES", "Cancelled", "Motion", "bake", "export_stroke"]
+
+
+def export_stroke(
+    stroke: Stroke,
+    fmt: str,
+    out: str | Path,
+    seconds: float | None = None,
+    fps: float = 30.0,
+    kinematic: bool = False,
+    weights: dict[str, float] | None = None,
+    progress: Callable[[float], None] | None = None,
+    cancelled: Callable[[], bool] | None = None,
+) -> Motion:
+    """Bake the stroke's motion and write it to `out` as `fmt`; see `motion.bake` for the options."""
+    if fmt not in FORMATS:
+        raise SwimbenchError(f"unknown export format {fmt!r}; expected one of {', '.join(FORMATS)}")
+    out = Path(out)
+    if not out.parent.is_dir():
+        raise SwimbenchError(f"{out}: the folder {out.parent} does not exist; create it or write elsewhere")
+    report = (lambda f: progress(BAKE_SHARE * f)) if progress is not None else None
+    motion = bake(stroke, seconds=seconds, fps=fps, kinematic=kinematic, weights=weights, progress=report, cancelled=cancelled)
+    tmp = out.with_name(f".{out.name}.part")
+    try:
+        FORMATS[fmt](motion, tmp)
+        tmp.replace(out)
+    except OSError as e:
+        raise SwimbenchError(f"{out}: cannot write: {e.strerror or e}") from None
+    finally:
+        tmp.unlink(missing_ok=True)
+    if progress is not None:
+        progress(1.0)
+    return motion

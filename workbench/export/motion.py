@@ -1,0 +1,167 @@
+"""Motion to export: the swimmer's poses sampled at a frame rate.
+
+Baked either from the kinematic stroke (the desired pose of every DOF, the
+pelvis held where the stroke starts) or from a simulation run (what the
+physics made of it).  Every exporter reads the same `Motion`: qpos rows, and
+from them each segment's pose relative to its parent.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from sim.body import DOFS, JOINTS, SEGMENTS
+from sim.errors import SwimbenchError
+from sim.simulation import Simulation
+from sim.stroke import PERTURBATIONS, Stroke
+
+from .euler import joint_angles_from_quats
+
+# World z up (ours) to y up (glTF, BVH viewers): x (heading) -> +Z, y (left) -> +X, z (up) -> +Y.
+Z_UP_TO_Y_UP = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]])
+MAX_FRAMES = 100_000
+
+
+class Cancelled(Exception):
+    """The user stopped a bake or an export before it finished."""
+
+
+@dataclass
+class Motion:
+    """Poses at times 0, 1/fps, ...: what every exporter writes.
+
+    `angles` holds each DOF in radians: the desired pose itself for a
+    kinematic bake, the joints' rotations read back as DOF angles for a
+    simulated one.
+    """
+
+    stroke: str
+    kinematic: bool
+    fps: float
+    period_s: float
+    time: np.ndarray  # (N,)
+    qpos: np.ndarray  # (N, nq)
+    angles: np.ndarray  # (N, D) radians
+    model: mujoco.MjModel = field(repr=False)
+
+    @property
+    def looping(self) -> bool:
+        """A kinematic bake of whole cycles ends where it starts."""
+        cycles = self.time[-1] / self.period_s
+        return self.kinematic and abs(cycles - round(cycles)) < 1e-9 and round(cycles) >= 1
+
+    def segment_poses(self) -> tuple[np.ndarray, np.ndarray]:
+        """World position (N, S, 3) and quaternion (N, S, 4, w x y z) of each segment's frame."""
+        data = mujoco.MjData(self.model)
+        ids = [self.model.body(s.name).id for s in SEGMENTS]
+        pos = np.zeros((len(self.time), len(SEGMENTS), 3))
+        quat = np.zeros((len(self.time), len(SEGMENTS), 4))
+        for i, q in enumerate(self.qpos):
+            data.qpos[:] = q
+            mujoco.mj_kinematics(self.model, data)
+            pos[i] = data.xpos[ids]
+            quat[i] = data.xquat[ids]
+        return pos, quat
+
+    def local_rotations(self) -> np.ndarray:
+        """Each segment's rotation relative to its parent (the world for the pelvis), (N, S, 4) w x y z."""
+        _, quat = self.segment_poses()
+        index = {s.name: i for i, s in enumerate(SEGMENTS)}
+        local = quat.copy()
+        for i, seg in enumerate(SEGMENTS):
+            if seg.parent is None:
+                continue
+            parent = quat[:, index[seg.parent]]
+            for n in range(len(local)):
+                inv = np.zeros(4)
+                mujoco.mju_negQuat(inv, parent[n])
+                mujoco.mju_mulQuat(local[n, i], inv, quat[n, i])
+        # one hemisphere along time, so that interpolating players take the short way
+        for n in range(1, len(local)):
+            flip = np.sum(local[n] * local[n - 1], axis=1) < 0.0
+            local[n, flip] *= -1.0
+        return local
+
+
+def frame_times(seconds: float, fps: float) -> np.ndarray:
+    """Evenly spaced frames from 0 to `seconds` inclusive, as near `fps` as whole frames allow.
+
+    Both ends are frames, so a bake of whole cycles loops without a seam.
+    """
+    if not seconds > 0:
+        raise SwimbenchError(f"duration must be positive, got {seconds} s")
+    if not fps > 0:
+        raise SwimbenchError(f"frame rate must be positive, got {fps} fps")
+    n = max(1, int(round(seconds * fps)))
+    if n + 1 > MAX_FRAMES:
+        raise SwimbenchError(f"{n + 1} frames is too many (at most {MAX_FRAMES}); lower the frame rate or the duration")
+    return np.linspace(0.0, seconds, n + 1)
+
+
+def bake(
+    stroke: Stroke,
+    seconds: float | None = None,
+    fps: float = 30.0,
+    kinematic: bool = False,
+    weights: dict[str, float] | None = None,
+    progress: Callable[[float], None] | None = None,
+    cancelled: Callable[[], bool] | None = None,
+) -> Motion:
+    """Sample the stroke's motion; `seconds` defaults to one cycle (kinematic) or four.
+
+    `weights` are fixed per-cycle perturbation weights (none: the basic
+    stroke).  `progress(fraction)` hears how far it got; `cancelled()`
+    returning True stops it with `Cancelled`.
+    """
+    weights = dict(weights or {})
+    unknown = sorted(set(weights) - set(PERTURBATIONS))
+    if unknown:
+        raise SwimbenchError(f"unknown perturbation {', '.join(unknown)}; expected some of {', '.join(PERTURBATIONS)}")
+    if seconds is None:
+        seconds = stroke.period_s if kinematic else 4.0 * stroke.period_s
+    times = frame_times(seconds, fps)
+    sim = Simulation(stroke, layers="basic", fixed_weights=weights)
+    sim.weights[:] = [weights.get(n, 0.0) for n in PERTURBATIONS]
+    qpos = np.zeros((len(times), sim.model.nq))
+    angles = np.zeros((len(times), len(DOFS)))
+    step = 0
+    for i, t in enumerate(times):
+        if cancelled is not None and cancelled():
+            raise Cancelled()
+        if kinematic:
+            qpos[i] = sim.data.qpos
+            angles[i] = sim.desired_pose(t)
+            sim.pose_to_qpos(angles[i], qpos[i])
+        else:
+            target = int(round(t / sim.timestep))
+            if target > step and not sim.advance(target - step):
+                raise SwimbenchError(f"{stroke.name}: {sim.divergence.message()}")
+            step = target
+            qpos[i] = sim.data.qpos
+        if progress is not None:
+            progress((i + 1) / len(times))
+    if not kinematic:
+        angles = joint_angles_from_qpos(sim.model, qpos)
+    return Motion(stroke.name, kinematic, (len(times) - 1) / seconds, stroke.period_s, times, qpos, angles, sim.model)
+
+
+def joint_angles_from_qpos(model: mujoco.MjModel, qpos: np.ndarray) -> np.ndarray:
+    """DOF angles (radians) of qpos rows: hinges as they are, ball joints as their DOFs' Euler angles."""
+    out = np.zeros((len(qpos), len(DOFS)))
+    first = 0
+    for joint in JOINTS:
+        if joint.kind == "free":
+            continue
+        n = len(joint.dofs)
+        if joint.kind == "hinge":
+            for k, dof in enumerate(joint.dofs):
+                out[:, first + k] = qpos[:, model.joint(dof.name).qposadr[0]]
+        else:
+            adr = model.joint(joint.name).qposadr[0]
+            out[:, first : first + n] = joint_angles_from_quats(qpos[:, adr : adr + 4], joint)
+        first += n
+    return out
