@@ -118,13 +118,12 @@ def gltf_document(motion: Motion) -> tuple[dict, bytes]:
         samplers.append({"input": times, "output": b.add(values, kind), "interpolation": "LINEAR"})
         channels.append({"sampler": len(samplers) - 1, "target": {"node": node, "path": path}})
 
+    # The nodes' own TRS is the rest pose (every joint at 0, as glTF tools expect); the animation moves them.
     root = motion.qpos[:, 0:3]
     nodes[index["pelvis"]]["translation"] = [float(x) for x in root[0]]
     animate(index["pelvis"], "translation", root, "VEC3")
     for i, seg in enumerate(SEGMENTS):
-        q = _xyzw(local[:, i])
-        nodes[index[seg.name]]["rotation"] = [float(x) for x in q[0]]
-        animate(index[seg.name], "rotation", q, "VEC4")
+        animate(index[seg.name], "rotation", _xyzw(local[:, i]), "VEC4")
 
     document = {
         "asset": {"version": "2.0", "generator": "swimbench export"},

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from sim.body import DOFS, JOINTS, SEGMENTS
+from sim.body import DOF_NAMES, DOFS, JOINTS, SEGMENTS
 from sim.errors import SwimbenchError
 from sim.simulation import Simulation
 from sim.stroke import PERTURBATIONS, Stroke
@@ -34,9 +34,10 @@ class Cancelled(Exception):
 class Motion:
     """Poses at times 0, 1/fps, ...: what every exporter writes.
 
-    `angles` holds each DOF in radians: the desired pose itself for a
-    kinematic bake, the joints' rotations read back as DOF angles for a
-    simulated one.
+    `angles` holds each DOF in radians: for a kinematic bake the stroke's
+    desired pose as its file defines it (`Stroke.desired_pose_deg`, not
+    clamped to the joint limits, which only the simulation's controller
+    applies), for a simulated one the joints' rotations read back as DOF angles.
     """
 
     stroke: str
@@ -134,7 +135,8 @@ def bake(
             raise Cancelled()
         if kinematic:
             qpos[i] = sim.data.qpos
-            angles[i] = sim.desired_pose(t)
+            pose = stroke.desired_pose_deg(float(t), weights)
+            angles[i] = np.radians([pose[name] for name in DOF_NAMES])
             sim.pose_to_qpos(angles[i], qpos[i])
         else:
             target = int(round(t / sim.timestep))
