@@ -34,9 +34,9 @@ def validate(*paths):
 
 def test_gltf_and_glb_pass_the_khronos_validator(tmp_path, crawl):
     paths = []
-    for fmt, kinematic in (("gltf", True), ("glb", True), ("glb", False)):
-        path = tmp_path / f"crawl_{kinematic}.{fmt}"
-        export_stroke(crawl, fmt, path, seconds=None if kinematic else 1.0, fps=15, kinematic=kinematic)
+    for fmt, kinematic, seconds in (("gltf", True, None), ("glb", True, None), ("glb", False, 1.0), ("gltf", True, 1.0)):
+        path = tmp_path / f"crawl_{kinematic}_{seconds}.{fmt}"
+        export_stroke(crawl, fmt, path, seconds=seconds, fps=15, kinematic=kinematic)
         paths.append(path)
     for report in validate(*paths):
         issues = report["issues"]
@@ -44,6 +44,7 @@ def test_gltf_and_glb_pass_the_khronos_validator(tmp_path, crawl):
     document = json.loads(paths[0].read_text())
     animation = document["animations"][0]
     assert animation["extras"]["looping"] is True and animation["extras"]["source"] == "kinematic"
+    assert json.loads(paths[3].read_text())["animations"][0]["extras"]["looping"] is False  # not a whole cycle
     assert {n["name"] for n in document["nodes"]} >= {s.name for s in SEGMENTS}
     assert len(document["meshes"]) == len(SEGMENTS)
     rotated = {c["target"]["node"] for c in animation["channels"] if c["target"]["path"] == "rotation"}

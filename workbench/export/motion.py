@@ -53,7 +53,7 @@ class Motion:
     def looping(self) -> bool:
         """A kinematic bake of whole cycles ends where it starts."""
         cycles = self.time[-1] / self.period_s
-        return self.kinematic and abs(cycles - round(cycles)) < 1e-9 and round(cycles) >= 1
+        return bool(self.kinematic and abs(cycles - round(cycles)) < 1e-9 and round(cycles) >= 1)
 
     def segment_poses(self) -> tuple[np.ndarray, np.ndarray]:
         """World position (N, S, 3) and quaternion (N, S, 4, w x y z) of each segment's frame."""

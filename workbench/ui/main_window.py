@@ -21,6 +21,7 @@ from sim.targets import FigureEightTarget, FixedTarget, LineTarget, parse_target
 from workbench.document import Document
 from workbench.session import SPEEDS, Session
 
+from .export_dialog import ExportDialog
 from .panels import ControlPanel, EnvironmentPanel, PlotsPanel
 from .sim_view import SimulationView
 from .timeline import TimelineEditor
@@ -113,6 +114,7 @@ class MainWindow(QMainWindow):
         self.recent_menu = files.addMenu("Open &Recent")
         self._action(files, "&Save", self.save, QKeySequence.Save)
         self._action(files, "Save &As...", self.save_as, QKeySequence.SaveAs)
+        self._action(files, "&Export...", lambda: ExportDialog(self.document.stroke.copy(), self.document.path and self.document.path.parent, self).open())
         files.addSeparator()
         self._action(files, "&Quit", self.close, QKeySequence.Quit)
         edit = self.menuBar().addMenu("&Edit")

@@ -1,0 +1,174 @@
+"""File > Export...: the `swimbench export` options, the bake on a worker thread with progress and cancel."""
+
+from __future__ import annotations
+
+import threading
+from pathlib import Path
+
+from PyQt5.QtCore import QThread, pyqtSignal
+from PyQt5.QtWidgets import (
+    QCheckBox, QComboBox, QDialog, QDialogButtonBox, QFileDialog, QFormLayout, QHBoxLayout, QLabel, QLineEdit, QProgressBar,
+    QPushButton, QVBoxLayout, QWidget,
+)  # fmt: skip
+
+from sim.errors import SwimbenchError
+from sim.steering import parse_weights
+from sim.stroke import Stroke
+from workbench.export import FORMATS, SUFFIXES, Cancelled, export_stroke
+
+from .widgets import spin_box
+
+FORMAT_LABELS = {"gltf": "glTF 2.0 (.gltf)", "glb": "glTF 2.0 binary (.glb)", "bvh": "BVH (.bvh)", "mjcf": "MuJoCo MJCF (.xml)", "csv": "CSV (.csv)"}
+
+
+class ExportWorker(QThread):
+    """Bakes and writes one export; the dialog hears its progress in per cent and how it ended."""
+
+    progressed = pyqtSignal(int)
+    succeeded = pyqtSignal(str)
+    failed = pyqtSignal(str)
+    stopped = pyqtSignal()
+
+    def __init__(self, stroke: Stroke, options: dict, parent=None) -> None:
+        super().__init__(parent)
+        self.stroke = stroke
+        self.options = options
+        self.cancel_requested = threading.Event()
+
+    def run(self) -> None:
+        try:
+            export_stroke(self.stroke, **self.options, progress=lambda f: self.progressed.emit(int(100 * f)), cancelled=self.cancel_requested.is_set)
+        except Cancelled:
+            self.stopped.emit()
+        except SwimbenchError as e:
+            self.failed.emit(str(e))
+        else:
+            self.succeeded.emit(str(self.options["out"]))
+
+
+class ExportDialog(QDialog):
+    """The stroke being edited (a copy taken when the dialog opened) exported as glTF, BVH, MJCF or CSV."""
+
+    exported = pyqtSignal(str)  # the file written
+    cancelled = pyqtSignal()
+    export_failed = pyqtSignal(str)
+
+    def __init__(self, stroke: Stroke, folder: Path | None = None, parent=None) -> None:
+        super().__init__(parent)
+        self.setWindowTitle(f"Export {stroke.name}")
+        self.stroke = stroke
+        self.worker: ExportWorker | None = None
+        self.format_box = QComboBox()
+        for name in FORMATS:
+            self.format_box.addItem(FORMAT_LABELS[name], name)
+        self.kinematic_box = QCheckBox("kinematic: the stroke's desired pose, pelvis still (else a simulation run)")
+        self.seconds_box = spin_box(0.1, 600.0, 1.0, 3, " s", stroke.period_s * 4, "duration of the motion")
+        self.fps_box = spin_box(1.0, 240.0, 5.0, 1, " fps", 30.0, "frames per second")
+        self.weights_edit = QLineEdit()
+        self.weights_edit.setPlaceholderText("NAME=W,... (fixed per-cycle weights; empty: none)")
+        self.path_edit = QLineEdit(str((folder or Path.cwd()) / f"{stroke.name}{SUFFIXES['gltf']}"))
+        browse = QPushButton("Browse...")
+        browse.clicked.connect(self.browse)
+        path_row = QWidget()
+        row = QHBoxLayout(path_row)
+        row.setContentsMargins(0, 0, 0, 0)
+        row.addWidget(self.path_edit, 1)
+        row.addWidget(browse)
+        self.progress = QProgressBar()
+        self.progress.setRange(0, 100)
+        self.status = QLabel()
+        self.status.setWordWrap(True)
+        self.buttons = QDialogButtonBox(QDialogButtonBox.Close)
+        self.export_button = self.buttons.addButton("Export", QDialogButtonBox.AcceptRole)
+        self.cancel_button = self.buttons.addButton("Cancel export", QDialogButtonBox.ActionRole)
+        self.cancel_button.setEnabled(False)
+        self.export_button.clicked.connect(self.start)
+        self.cancel_button.clicked.connect(self.cancel)
+        self.buttons.rejected.connect(self.reject)
+        self.format_box.currentIndexChanged.connect(self._format_changed)
+        self.kinematic_box.toggled.connect(lambda on: self.seconds_box.setValue(stroke.period_s * (1 if on else 4)))
+
+        form = QFormLayout()
+        form.addRow("Format", self.format_box)
+        form.addRow("Motion", self.kinematic_box)
+        form.addRow("Duration", self.seconds_box)
+        form.addRow("Frame rate", self.fps_box)
+        form.addRow("Weights", self.weights_edit)
+        form.addRow("File", path_row)
+        layout = QVBoxLayout(self)
+        layout.addLayout(form)
+        layout.addWidget(self.progress)
+        layout.addWidget(self.status)
+        layout.addWidget(self.buttons)
+
+    def format(self) -> str:
+        return self.format_box.currentData()
+
+    def _format_changed(self) -> None:
+        path = Path(self.path_edit.text())
+        self.path_edit.setText(str(path.with_name(path.name.split(".")[0] + SUFFIXES[self.format()])))
+
+    def browse(self) -> None:
+        path, _ = QFileDialog.getSaveFileName(self, "Export to", self.path_edit.text(), f"{FORMAT_LABELS[self.format()]} (*{SUFFIXES[self.format()]})")
+        if path:
+            self.path_edit.setText(path)
+
+    def options(self) -> dict:
+        text = self.weights_edit.text().strip()
+        return {
+            "fmt": self.format(),
+            "out": Path(self.path_edit.text()),
+            "seconds": self.seconds_box.value(),
+            "fps": self.fps_box.value(),
+            "kinematic": self.kinematic_box.isChecked(),
+            "weights": parse_weights(text) if text else None,
+        }
+
+    def start(self) -> None:
+        if self.worker is not None:
+            return
+        try:
+            options = self.options()
+        except SwimbenchError as e:
+            self._failed(str(e))
+            return
+        self.worker = ExportWorker(self.stroke, options, self)
+        self.worker.progressed.connect(self.progress.setValue)
+        self.worker.succeeded.connect(self._succeeded)
+        self.worker.failed.connect(self._failed)
+        self.worker.stopped.connect(self._stopped)
+        self.worker.finished.connect(self._worker_done)
+        self.progress.setValue(0)
+        self.status.setText(f"Exporting to {options['out']}...")
+        self.export_button.setEnabled(False)
+        self.cancel_button.setEnabled(True)
+        self.worker.start()
+
+    def cancel(self) -> None:
+        if self.worker is not None:
+            self.worker.cancel_requested.set()
+
+    def _worker_done(self) -> None:
+        self.worker = None
+        self.export_button.setEnabled(True)
+        self.cancel_button.setEnabled(False)
+
+    def _succeeded(self, path: str) -> None:
+        self.status.setText(f"Wrote {path}")
+        self.exported.emit(path)
+
+    def _failed(self, message: str) -> None:
+        self.status.setText(f"Export failed: {message}")
+        self.export_failed.emit(message)
+
+    def _stopped(self) -> None:
+        self.progress.setValue(0)
+        self.status.setText("Export cancelled; nothing was written.")
+        self.cancelled.emit()
+
+    def reject(self) -> None:
+        """Closing stops a running export first."""
+        if self.worker is not None:
+            self.worker.cancel_requested.set()
+            self.worker.wait()
+        super().reject()
