@@ -35,21 +35,21 @@ def export_stroke(
     stroke: Stroke,
     fmt: str,
     out: str | Path,
-    seconds: float | None = None,
-    fps: float = 30.0,
-    kinematic: bool = False,
-    weights: dict[str, float] | None = None,
     progress: Callable[[float], None] | None = None,
     cancelled: Callable[[], bool] | None = None,
+    **bake_options,
 ) -> Motion:
-    """Bake the stroke's motion and write it to `out` as `fmt`; see `motion.bake` for the options."""
+    """Bake the stroke's motion and write it to `out` as `fmt`.
+
+    `bake_options` are `motion.bake`'s: seconds, fps, kinematic, weights.
+    """
     if fmt not in FORMATS:
         raise SwimbenchError(f"unknown export format {fmt!r}; expected one of {', '.join(FORMATS)}")
     out = Path(out)
     if not out.parent.is_dir():
         raise SwimbenchError(f"{out}: the folder {out.parent} does not exist; create it or write elsewhere")
     report = (lambda f: progress(BAKE_SHARE * f)) if progress is not None else None
-    motion = bake(stroke, seconds=seconds, fps=fps, kinematic=kinematic, weights=weights, progress=report, cancelled=cancelled)
+    motion = bake(stroke, progress=report, cancelled=cancelled, **bake_options)
     tmp = out.with_name(f".{out.name}.part")
     try:
         FORMATS[fmt](motion, tmp)
