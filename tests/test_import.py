@@ -87,6 +87,37 @@ def test_rotations_in_another_joint_frame_are_remapped(tmp_path):
     np.testing.assert_allclose([curves[d.name] for d in shoulder.dofs], np.degrees(angles).T, atol=1e-9)
 
 
+def test_gltf_rotations_are_taken_relative_to_the_rest_pose(tmp_path):
+    """A glTF whose arm node rests turned (as a Blender armature's bones do) imports the same angles."""
+    import base64
+
+    from scipy.spatial.transform import Rotation
+
+    from workbench.export.gltf import gltf_document
+    from workbench.export.motion import bake
+
+    stroke = load_stroke(resolve_stroke("treading_water"))
+    document, blob = gltf_document(bake(stroke, kinematic=True, fps=60))
+    blob = bytearray(blob)
+    rest = Rotation.from_euler("xyz", [30, -50, 70], degrees=True)
+    node = next(i for i, n in enumerate(document["nodes"]) if n["name"] == "upper_arm_l")
+    document["nodes"][node]["rotation"] = list(rest.as_quat())
+    animation = document["animations"][0]
+    channel = next(c for c in animation["channels"] if c["target"] == {"node": node, "path": "rotation"})
+    accessor = document["accessors"][animation["samplers"][channel["sampler"]]["output"]]
+    view = document["bufferViews"][accessor["bufferView"]]
+    start, end = view["byteOffset"], view["byteOffset"] + view["byteLength"]
+    quats = np.frombuffer(bytes(blob[start:end]), np.float32).reshape(-1, 4)
+    blob[start:end] = (rest * Rotation.from_quat(quats)).as_quat().astype(np.float32).tobytes()
+    document["buffers"][0]["uri"] = "data:application/octet-stream;base64," + base64.b64encode(bytes(blob)).decode()
+    clip = tmp_path / "rest_turned.gltf"
+    clip.write_text(json.dumps(document))
+    imported = import_clip(clip)
+    for dof in ("shoulder_l_flex", "shoulder_l_abd", "shoulder_l_rot"):
+        for phase in PHASES[::8]:
+            assert imported.basic[dof].evaluate(phase) == pytest.approx(stroke.basic[dof].evaluate(phase), abs=0.5), dof
+
+
 def test_unmapped_joints_are_named(tmp_path):
     stroke = load_stroke(resolve_stroke("breaststroke"))
     clip = tmp_path / "odd.bvh"

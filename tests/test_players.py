@@ -37,7 +37,8 @@ def test_c_player_matches_the_vectors(tmp_path):
                     str(PLAYERS / "c" / "test_player.c"), "-lm"], check=True, capture_output=True, text=True)  # fmt: skip
     result = subprocess.run([str(exe), str(VECTORS)], capture_output=True, text=True, timeout=60)
     assert result.returncode == 0, result.stdout + result.stderr
-    assert result.stdout.strip().splitlines()[-1] == "160 passed, 0 failed"
+    cases = sum(len(g["cases"]) for g in json.loads(VECTORS.read_text())["groups"])
+    assert result.stdout.strip().splitlines()[-1] == f"{cases} passed, 0 failed"
 
 
 def test_typescript_player_matches_the_vectors(tmp_path):
