@@ -225,7 +225,8 @@ def cmd_import(args) -> dict:
     from sim.stroke import save_stroke
     from workbench.export.importer import import_clip
 
-    stroke = import_clip(args.clip, mapping_path=args.map, period_s=args.period, keys=args.keys, every=args.every, name=args.name)
+    stroke = import_clip(args.clip, mapping_path=args.map, period_s=args.period, keys=args.keys, every=args.every, name=args.name,
+                         tolerance_deg=args.tolerance)  # fmt: skip
     save_stroke(stroke, args.out)
     return {"out": str(args.out), "stroke": stroke.name, "period_s": stroke.period_s, "tracks": len(stroke.basic),
             "keys": sum(len(t.keys) for t in stroke.basic.values())}  # fmt: skip
@@ -298,6 +299,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--period", type=_positive, metavar="S", help="seconds of the clip that make one cycle (default: the whole clip)")
     p.add_argument("--keys", choices=("extremes", "every"), default="extremes", help="key each curve's extremes (and where needed), or every Nth frame")
     p.add_argument("--every", type=_whole, default=1, metavar="N", help="with --keys every: key every Nth frame")
+    p.add_argument("--tolerance", type=_positive, default=0.1, metavar="DEG", help="with --keys extremes: add keys until the curve is this close to every frame (default 0.1)")
     p.add_argument("--name", help="the stroke's name (default: the clip's file name)")
     p.add_argument("--json", metavar="PATH", default="-")
     p.set_defaults(run=cmd_import)
