@@ -21,6 +21,7 @@
  * time / period wrapped into [0, 1), not clamped to joint limits.
  *
  * A small JSON reader (sb_json_*) comes with it; the player's tests use it too.
+ * Numbers are read with strtod, so keep LC_NUMERIC at "C" (the default) while loading.
  */
 #ifndef SWIMBENCH_PLAYER_H
 #define SWIMBENCH_PLAYER_H
@@ -158,7 +159,7 @@ static char *sb__string(sb__parser *ps) {
             if (!grown) { free(s); sb__fail(ps, "out of memory"); return NULL; }
             s = grown;
         }
-        if (c < 0x80) s[len++] = (char)c; /* names and the fields players read are ASCII; */
+        if (c < 0x80) s[len++] = (char)c; /* UTF-8 out; a \u surrogate pair stays two code points */
         else if (c < 0x800) { s[len++] = (char)(0xC0 | (c >> 6)); s[len++] = (char)(0x80 | (c & 0x3F)); }
         else { s[len++] = (char)(0xE0 | (c >> 12)); s[len++] = (char)(0x80 | ((c >> 6) & 0x3F)); s[len++] = (char)(0x80 | (c & 0x3F)); }
     }
