@@ -12,7 +12,7 @@ SPEC = Path(__file__).resolve().parent.parent / "docs" / "stroke-format.md"
 def test_the_spec_names_every_dof_sequence_rule_and_interpolation():
     text = SPEC.read_text(encoding="utf-8")
     for name in (*DOF_NAMES, *PERTURBATIONS, *RULES, *INTERPS):
-        assert f"`{name}`" in text, name
+        assert re.search(rf"`[^`\n]*\b{name}\b[^`\n]*`", text), name  # in code, e.g. `rules.palm`
 
 
 def test_the_changelog_has_a_row_per_version_and_says_how_each_upgrades():
