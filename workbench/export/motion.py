@@ -126,7 +126,6 @@ def bake(
         seconds = stroke.period_s if kinematic else 4.0 * stroke.period_s
     times = frame_times(seconds, fps)
     sim = Simulation(stroke, layers="basic", fixed_weights=weights)
-    sim.weights[:] = [weights.get(n, 0.0) for n in PERTURBATIONS]
     qpos = np.zeros((len(times), sim.model.nq))
     angles = np.zeros((len(times), len(DOFS)))
     step = 0
