@@ -156,7 +156,8 @@ class Simulation:
         self.r0 = steering.initial_rotation(stroke.initial["pitch_deg"])
         self.policy = None
         if stroke.calibration is not None:
-            self.policy = steering.CyclePolicy(steering.Calibration.from_dict(stroke.calibration), self.r0)
+            calibration = steering.Calibration.from_dict(stroke.calibration)
+            self.policy = steering.CyclePolicy(calibration, self.r0, travel_pitch_deg=stroke.steering["travel_pitch_deg"])
 
     def reset(self) -> None:
         """Back to rest at the stroke's starting pose, depth and pitch."""
@@ -245,16 +246,20 @@ class Simulation:
             weights=np.zeros((n, len(PERTURBATIONS))),
         )  # fmt: skip
 
+    def _cycle_start_step(self, cycle: int) -> int:
+        """The step a cycle starts at: its time rounded to a whole step, as the period need not be one."""
+        return int(round(cycle * self.stroke.period_s / self.timestep))
+
     def _steps_to_next_cycle(self) -> int:
         next_cycle = math.floor(self.steps * self.timestep / self.stroke.period_s + 1e-9) + 1
-        return max(1, int(round(next_cycle * self.stroke.period_s / self.timestep)) - self.steps)
+        return max(1, self._cycle_start_step(next_cycle) - self.steps)
 
     def advance(self, nsteps: int, tow_speed: float = -1.0) -> bool:
         """Step nsteps times, choosing weights at each cycle start; False if it diverged."""
         while nsteps > 0:
             if self.divergence is not None:
                 return False
-            if abs(self.time / self.stroke.period_s - round(self.time / self.stroke.period_s)) * self.stroke.period_s < 0.5 * self.timestep:
+            if self.steps == self._cycle_start_step(round(self.steps * self.timestep / self.stroke.period_s)):
                 self._start_cycle()
             n = min(nsteps, self._steps_to_next_cycle())
             self._advance_chunk(n, tow_speed)

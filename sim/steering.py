@@ -38,6 +38,7 @@ ATTITUDE_GAIN = 0.5
 CLOSE_IN_S = 3.0  # the continuous layer wants to close the gap to the target in this time
 CLOSING_SPEED_SCALE = 0.2  # m/s of missing closing speed that makes the rules act fully
 MIN_HAND_SPEED = 0.1  # m/s: slower than this a hand's flow direction means little
+TRAVEL_FADE_M = 1.0  # the travel lean fades out within this horizontal distance of the target
 
 
 def initial_rotation(pitch_deg: float) -> np.ndarray:
@@ -98,22 +99,27 @@ class CyclePolicy:
     calibration: Calibration
     r0: np.ndarray
     gain: float = 1.0
+    travel_pitch_deg: float = 0.0  # the stroke file's steering.travel_pitch_deg
 
     def weights(self, root_mat: np.ndarray, com: np.ndarray, speed: float, target: np.ndarray, pitch_deg: float, roll_deg: float) -> np.ndarray:
         """Weights for the coming cycle; pitch and roll are the swimmer's mean over the last one.
 
         Heading is steered by the whole yaw error; pitch toward the target's
         elevation and roll back to the unperturbed stroke's, by half the error
-        a cycle, since buoyancy already pulls them back.
+        a cycle, since buoyancy already pulls them back.  An upright stroke
+        travels by leaning: travel_pitch_deg is added to the wanted pitch as
+        far as the target is ahead (cosine of the yaw error, none behind or
+        beside) and not within TRAVEL_FADE_M.
         """
         s = root_mat.reshape(3, 3) @ self.r0.T
         local = s.T @ (target - com)
         yaw_error = math.degrees(math.atan2(local[1], local[0]))
         elevation = math.degrees(math.atan2(target[2] - com[2], math.hypot(*(target[:2] - com[:2]))))
         reference = self.calibration.reference
+        ahead = max(0.0, math.cos(math.radians(yaw_error))) * min(1.0, math.hypot(*(target[:2] - com[:2])) / TRAVEL_FADE_M)
         wanted = {
             "heading": self.gain * yaw_error,
-            "pitch": ATTITUDE_GAIN * (elevation + reference["pitch_deg"] - pitch_deg),
+            "pitch": ATTITUDE_GAIN * (elevation + reference["pitch_deg"] - pitch_deg) + self.travel_pitch_deg * ahead,
             "roll": ATTITUDE_GAIN * (reference["roll_deg"] - roll_deg),
         }
         out = np.zeros(len(PERTURBATIONS))

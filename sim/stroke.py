@@ -189,6 +189,11 @@ def default_rules() -> dict[str, dict[str, Any]]:
     return {rule: {"enabled": True, "strength": 1.0} for rule in RULES}
 
 
+def default_steering() -> dict[str, float]:
+    """No lean toward the target: a prone stroke travels where it heads."""
+    return {"travel_pitch_deg": 0.0}
+
+
 def default_initial() -> dict[str, float]:
     """Start prone (pitch 0; 90 is upright, head up) with the pelvis 0.1 m under the surface."""
     return {"pitch_deg": 0.0, "depth_m": 0.1}
@@ -208,6 +213,7 @@ class Stroke:
     rules: dict[str, dict[str, Any]] = field(default_factory=default_rules)
     calibration: dict[str, Any] | None = None
     initial: dict[str, float] = field(default_factory=default_initial)
+    steering: dict[str, float] = field(default_factory=default_steering)
     metadata: dict[str, Any] = field(default_factory=dict)
 
     def copy(self) -> Stroke:
@@ -395,7 +401,7 @@ def _read_track_set(check: _Checker, value: Any, path: str) -> TrackSet:
 
 def _read_v1(check: _Checker, d: dict) -> Stroke:
     check.fields(d, "", required=("format", "version", "name", "angles", "period_s", "basic"),
-                 optional=("description", "initial", "perturbations", "rules", "calibration", "metadata"))
+                 optional=("description", "initial", "perturbations", "rules", "steering", "calibration", "metadata"))
     if d["angles"] != "degrees":
         check.fail("angles", f"expected 'degrees', got {_got(d['angles'])}",
                    'this version stores every angle in degrees; convert the values and write "degrees"')
@@ -410,6 +416,10 @@ def _read_v1(check: _Checker, d: dict) -> Stroke:
     initial = default_initial()
     for item, value in check.fields(d.get("initial", {}), "initial", (), tuple(initial)).items():
         initial[item] = check.number(value, f"initial.{item}")
+
+    steering = default_steering()
+    for item, value in check.fields(d.get("steering", {}), "steering", (), tuple(steering)).items():
+        steering[item] = check.number(value, f"steering.{item}")
 
     perturbations = {p: TrackSet() for p in PERTURBATIONS}
     for p, value in check.fields(d.get("perturbations", {}), "perturbations", (), PERTURBATIONS).items():
@@ -444,6 +454,7 @@ def _read_v1(check: _Checker, d: dict) -> Stroke:
         rules=rules,
         calibration=check.json_value(calibration, "calibration"),
         initial=initial,
+        steering=steering,
         metadata=check.json_value(metadata, "metadata"),
     )
 
@@ -528,6 +539,7 @@ def stroke_to_dict(stroke: Stroke) -> dict:
         "basic": _track_set_to_dict(stroke.basic),
         "perturbations": {p: _track_set_to_dict(t) for p, t in _ordered(stroke.perturbations, PERTURBATIONS)},
         "rules": {r: dict(_ordered(v, ("enabled", "strength"))) for r, v in _ordered(stroke.rules, RULES)},
+        "steering": dict(stroke.steering),
         "calibration": copy.deepcopy(stroke.calibration),
         "metadata": copy.deepcopy(stroke.metadata),
     }
@@ -659,6 +671,16 @@ def stroke_schema() -> dict:
                 "type": "object",
                 "additionalProperties": False,
                 "properties": {r: {"$ref": "#/$defs/rule"} for r in RULES},
+            },
+            "steering": {
+                "type": "object",
+                "additionalProperties": False,
+                "properties": {
+                    "travel_pitch_deg": {**number, "default": 0.0,
+                                         "description": "Pitch change, degrees, the per-cycle layer asks for while the target "
+                                                        "is ahead (negative leans forward): how an upright stroke travels. "
+                                                        "0 for prone strokes."},
+                },
             },
             "calibration": {"type": ["object", "null"], "default": None,
                             "description": "Per-cycle layer calibration; free-form in this version."},

@@ -152,6 +152,17 @@ def test_fixed_weights_override_the_policy_every_cycle():
     np.testing.assert_allclose(record.weights, np.tile(expected, (len(record.time), 1)))
 
 
+def test_the_per_cycle_layer_acts_every_cycle_when_the_period_is_not_whole_steps(monkeypatch):
+    stroke = load_stroke(resolve_stroke("breaststroke"))
+    stroke.period_s = 1.563  # 781.5 steps of 2 ms
+    sim = Simulation(stroke, fixed_weights={"yaw_left": 0.5})
+    starts = []
+    monkeypatch.setattr(sim, "_start_cycle", lambda: starts.append(sim.steps))
+    sim.run(5 * stroke.period_s)
+    assert len(starts) == 5 and starts[0] == 0
+    assert np.all(np.abs(np.array(starts) * sim.timestep - np.arange(5) * stroke.period_s) <= 0.5 * sim.timestep + 1e-9)
+
+
 def test_a_stroke_without_calibration_says_how_to_get_one():
     stroke = load_stroke(resolve_stroke("breaststroke"))
     stroke.calibration = None
