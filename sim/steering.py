@@ -38,6 +38,7 @@ ATTITUDE_GAIN = 0.5
 CLOSE_IN_S = 3.0  # the continuous layer wants to close the gap to the target in this time
 CLOSING_SPEED_SCALE = 0.2  # m/s of missing closing speed that makes the rules act fully
 MIN_HAND_SPEED = 0.1  # m/s: slower than this a hand's flow direction means little
+TRAVEL_FACING_COS = math.cos(math.radians(45.0))  # the travel lean starts once the target is within 45 deg of ahead
 TRAVEL_FADE_M = 1.0  # the travel lean fades out within this horizontal distance of the target
 
 
@@ -116,7 +117,8 @@ class CyclePolicy:
         yaw_error = math.degrees(math.atan2(local[1], local[0]))
         elevation = math.degrees(math.atan2(target[2] - com[2], math.hypot(*(target[:2] - com[:2]))))
         reference = self.calibration.reference
-        ahead = max(0.0, math.cos(math.radians(yaw_error))) * min(1.0, math.hypot(*(target[:2] - com[:2])) / TRAVEL_FADE_M)
+        facing = (math.cos(math.radians(yaw_error)) - TRAVEL_FACING_COS) / (1.0 - TRAVEL_FACING_COS)
+        ahead = max(0.0, facing) * min(1.0, math.hypot(*(target[:2] - com[:2])) / TRAVEL_FADE_M)
         wanted = {
             "heading": self.gain * yaw_error,
             "pitch": ATTITUDE_GAIN * (elevation + reference["pitch_deg"] - pitch_deg) + self.travel_pitch_deg * ahead,
