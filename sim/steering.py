@@ -108,9 +108,10 @@ class CyclePolicy:
         Heading is steered by the whole yaw error; pitch toward the target's
         elevation and roll back to the unperturbed stroke's, by half the error
         a cycle, since buoyancy already pulls them back.  An upright stroke
-        travels by leaning: travel_pitch_deg is added to the wanted pitch as
-        far as the target is ahead (cosine of the yaw error, none behind or
-        beside) and not within TRAVEL_FADE_M.
+        travels by leaning: travel_pitch_deg is added to the wanted pitch once
+        it faces the target (growing from none at 45 deg off ahead to all of
+        it dead ahead) and fades out within TRAVEL_FADE_M of it, so it turns
+        before it leans.
         """
         s = root_mat.reshape(3, 3) @ self.r0.T
         local = s.T @ (target - com)

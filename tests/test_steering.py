@@ -8,7 +8,7 @@ import pytest
 from sim.errors import SwimbenchError
 from sim.fluid import FluidParams
 from sim.simulation import Simulation
-from sim.steering import Calibration, parse_rules, parse_weights
+from sim.steering import Calibration, CyclePolicy, initial_rotation, parse_rules, parse_weights
 from sim.stroke import PERTURBATIONS, load_stroke, resolve_stroke, shipped_strokes
 from sim.targets import FigureEightTarget, FixedTarget, InteractiveTarget, LineTarget, TrajectoryTarget, parse_target
 from workbench.calibration import Run, _measure
@@ -98,6 +98,24 @@ def test_shipped_strokes_ship_calibrated(name):
     assert all(row[-1] > 0 for rows in table.values() for row in rows), "each sequence turns its own way at weight 1"
 
 
+def test_an_upright_stroke_leans_toward_a_target_it_faces_and_not_one_beside_it():
+    table = {name: [[5.0, 10.0, 15.0, 20.0]] for name in PERTURBATIONS}
+    calibration = Calibration([0.0], [0.25, 0.5, 0.75, 1.0], table, {"pitch_deg": 0.0, "roll_deg": 0.0})
+    policy = CyclePolicy(calibration, initial_rotation(90.0), travel_pitch_deg=-10.0)
+    upright = initial_rotation(90.0).reshape(-1)
+    pitch_down = PERTURBATIONS.index("pitch_down")
+
+    def weights(target):
+        return policy.weights(upright, np.zeros(3), 0.0, np.array(target), 0.0, 0.0)
+
+    assert weights((5.0, 0.0, 0.0))[pitch_down] == pytest.approx(0.5)  # 10 deg of lean
+    assert weights((0.5, 0.0, 0.0))[pitch_down] == pytest.approx(0.25)  # fading out near the target
+    assert weights((0.0, 5.0, 0.0))[pitch_down] == 0.0  # beside: turn first
+    assert weights((5.0, 0.0, 0.0))[PERTURBATIONS.index("pitch_up")] == 0.0
+    prone = CyclePolicy(calibration, initial_rotation(0.0))
+    assert prone.weights(initial_rotation(0.0).reshape(-1), np.zeros(3), 0.0, np.array((5.0, 0.0, 0.0)), 0.0, 0.0)[pitch_down] == 0.0
+
+
 @functools.lru_cache(maxsize=None)
 def _effect(stroke_name: str, sequence: str | None) -> dict:
     return _measure(load_stroke(resolve_stroke(stroke_name)), Run(sequence, 1.0, 0.0))
@@ -118,6 +136,30 @@ def test_a_calibrated_stroke_closes_on_a_target_to_its_side(name):
     sim = Simulation(load_stroke(resolve_stroke(name)), target=FixedTarget((0.0, 5.0, -0.3)))
     sim.run(30.0)
     assert sim.metrics()["tracking_error_final_m"] < 2.5
+
+
+def _turn_per_cycle(sequence: str) -> float:
+    sim = Simulation(load_stroke(resolve_stroke("treading_water")), fixed_weights={sequence: 1.0})
+    sim.run(20.0)
+    return float(np.mean(np.diff(sim.metrics()["heading_deg"])))
+
+
+def test_treading_water_turns_fifteen_degrees_a_cycle_either_way():
+    left, right = _turn_per_cycle("yaw_left"), -_turn_per_cycle("yaw_right")
+    assert left >= 15.0 and right >= 15.0
+    assert abs(right - left) <= 0.2 * left
+
+
+def _forward_toward_a_target_ahead(rules: tuple[str, ...]) -> float:
+    sim = Simulation(load_stroke(resolve_stroke("treading_water")), target=FixedTarget((20.0, 0.0, 0.0)), rules=rules)
+    record = sim.run(20.0)
+    return float(record.qpos[-1, 0] - record.qpos[0, 0])
+
+
+def test_treading_toward_a_target_ahead_travels_and_the_palm_rule_carries_it_further():
+    without = _forward_toward_a_target_ahead(())
+    assert without > 0.5, "treading water leans toward a target ahead and travels to it"
+    assert _forward_toward_a_target_ahead(("palm",)) >= 1.1 * without
 
 
 @functools.lru_cache(maxsize=None)
