@@ -165,7 +165,8 @@ class Simulation:
         self._mark_clock(self.phase, self.tempo)  # a new period applies from this step on
         self.policy = None
         if stroke.calibration is not None:
-            self.policy = steering.CyclePolicy(steering.Calibration.from_dict(stroke.calibration), self.r0)
+            calibration = steering.Calibration.from_dict(stroke.calibration)
+            self.policy = steering.CyclePolicy(calibration, self.r0, travel_pitch_deg=stroke.steering["travel_pitch_deg"])
 
     def reset(self) -> None:
         """Back to rest at the stroke's starting pose, depth and pitch."""
@@ -182,6 +183,7 @@ class Simulation:
         self.pose_to_qpos(self.desired_pose(0.0), self.data.qpos)
         mujoco.mj_forward(self.model, self.data)
         self._records: list[Record] = []
+        self._cycle_attitude_sum = np.zeros(3)  # pitch and roll (deg) summed over this cycle's samples, and their count
 
     @property
     def phase(self) -> float:
@@ -232,7 +234,9 @@ class Simulation:
     def _start_cycle(self) -> None:
         """The per-cycle layer: choose this cycle's weights and tempo."""
         self._cycle_due = False
-        self._mark_clock(float(self.cycle), 1.0)
+        last_cycle = self._cycle_attitude_sum
+        self._cycle_attitude_sum = np.zeros(3)
+        self._mark_clock(self.phase, 1.0)
         if self.fixed_weights is not None:
             self.weights[:] = [self.fixed_weights.get(n, 0.0) for n in PERTURBATIONS]
             return
@@ -245,15 +249,11 @@ class Simulation:
         mujoco.mj_forward(self.model, self.data)
         com = self.data.subtree_com[root].copy()
         speed = float(np.linalg.norm(self.com_velocity()[:2]))
-        pitch, roll = 0.0, 0.0
-        last_cycle = self._records[-1] if self._records else None
-        if last_cycle is not None and len(last_cycle.time):
-            _, pitches, rolls = orientation_deg(last_cycle.root_mat, self.r0)
-            pitch, roll = float(np.mean(pitches)), float(np.mean(rolls))
+        pitch, roll = last_cycle[:2] / max(last_cycle[2], 1.0)  # the means over the last cycle
         target_pos, target_vel = self._target_state()
         ahead = target_pos + self.stroke.period_s * target_vel  # where the target will be when this cycle ends
         self.weights[:] = self.policy.weights(self.data.xmat[root], com, speed, ahead, pitch, roll)
-        self._mark_clock(float(self.cycle), self.policy.tempo(com, target_pos, target_vel, self.stroke.steering["tempo_min"]))
+        self._mark_clock(self.phase, self.policy.tempo(com, target_pos, target_vel, self.stroke.steering["tempo_min"]))
 
     def _target_state(self) -> tuple[np.ndarray, np.ndarray]:
         """The target's position and velocity now (central difference over 0.1 s)."""
@@ -323,6 +323,9 @@ class Simulation:
         if self.target is not None and n:
             part.target[:] = [self.target.position(t) for t in part.time]
         self._records.append(part)
+        if n:
+            _, pitches, rolls = orientation_deg(part.root_mat, self.r0)
+            self._cycle_attitude_sum += (pitches.sum(), rolls.sum(), n)
         self.steps += done
         self.time = self.steps * self.timestep
         if result != OK or self.data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0:

@@ -190,8 +190,9 @@ def default_rules() -> dict[str, dict[str, Any]]:
 
 
 def default_steering() -> dict[str, float]:
-    """The per-cycle layer's settings: never slower than the stroke's own rate."""
-    return {"tempo_min": 1.0}
+    """The per-cycle layer's settings: never slower than the stroke's own rate, and no lean toward
+    the target (a prone stroke travels where it heads)."""
+    return {"tempo_min": 1.0, "travel_pitch_deg": 0.0}
 
 
 def default_initial() -> dict[str, float]:
@@ -416,6 +417,10 @@ def _read_v1(check: _Checker, d: dict) -> Stroke:
     initial = default_initial()
     for item, value in check.fields(d.get("initial", {}), "initial", (), tuple(initial)).items():
         initial[item] = check.number(value, f"initial.{item}")
+
+    steering = default_steering()
+    for item, value in check.fields(d.get("steering", {}), "steering", (), tuple(steering)).items():
+        steering[item] = check.number(value, f"steering.{item}")
 
     perturbations = {p: TrackSet() for p in PERTURBATIONS}
     for p, value in check.fields(d.get("perturbations", {}), "perturbations", (), PERTURBATIONS).items():
@@ -683,6 +688,10 @@ def stroke_schema() -> dict:
                     "tempo_min": {**number, "minimum": 0.2, "maximum": 1.0, "default": 1.0,
                                   "description": "Slowest stroke rate the per-cycle layer may choose to keep pace "
                                                  "with a slower target, as a fraction of the stroke's own; 1 never slows."},
+                    "travel_pitch_deg": {**number, "default": 0.0,
+                                         "description": "Pitch change, degrees, the per-cycle layer asks for while the target "
+                                                        "is ahead (negative leans forward): how an upright stroke travels. "
+                                                        "0 for prone strokes."},
                 },
             },
             "calibration": {"type": ["object", "null"], "default": None,
