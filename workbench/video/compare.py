@@ -1,0 +1,115 @@
+"""Footage of a swimmer against the simulated stroke: what `swimbench compare` and the
+reference-video panel run.  Pure functions over a clip; progress by callback."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from sim.errors import SwimbenchError
+from sim.stroke import Stroke
+
+from .align import Alignment, align, path_error
+from .clip import Clip, write_video
+from .period import Period, motion_signals, stroke_period
+from .render import Replay, View, side_by_side
+from .tracking import Track
+
+WARMUP_CYCLES = 2  # the simulation starts from rest: compare with the cycles after it settles
+DEFAULT_POINT = "hand_r"
+
+
+@dataclass
+class Comparison:
+    """The numbers (`result`, the CLI's JSON) and what the app plots and draws."""
+
+    result: dict
+    clip: Clip
+    period: Period
+    alignment: Alignment
+    view: View
+    video_signal: np.ndarray  # the signal the alignment matched, per video frame (N,) or (N, 2) for a point
+    sim_signal: np.ndarray  # the simulation's, at the aligned times (N, channels)
+    signal_name: str
+    track: Track | None = None
+    sim_path: np.ndarray | None = None  # the simulated point's path fitted onto the footage (N, 2)
+
+
+def _stage(progress, fraction: float, what: str) -> None:
+    if progress is not None:
+        progress(fraction, what)
+
+
+def compare(clip: Clip, stroke: Stroke, track: Track | None = None, sim_point: str = DEFAULT_POINT, view: View | None = None,
+            roi=None, progress=None) -> tuple[Comparison, Replay]:  # fmt: skip
+    """Stroke period of the footage, the simulation aligned to it, and (with a tracked point) the path error.
+    `progress(fraction, stage)` hears how far it got; it may raise to cancel."""
+    view = view or View(width=clip.size[0], height=clip.size[1])
+    sim_period = stroke.period_s
+    _stage(progress, 0.0, "measuring the footage's stroke period")
+    signals = motion_signals(clip, roi)
+    if track is not None:
+        signals["tracked point"] = track.points[:, 1]
+    period = stroke_period(clip, expected_s=sim_period, signals={k: np.nan_to_num(v, nan=np.nanmean(v)) for k, v in signals.items()})
+    scale = sim_period / period.period_s
+    earliest = WARMUP_CYCLES * sim_period
+    _stage(progress, 0.2, f"simulating {stroke.name}")
+    replay = Replay(stroke, earliest + (clip.duration_s + 2 * period.period_s) * scale)
+    _stage(progress, 0.4, "aligning the simulation with the footage")
+    sim_times = np.arange(earliest, replay.duration_s, scale / clip.fps)
+    if track is not None:
+        name, video_signal = "tracked point", track.points
+        sim_signal = replay.projected(sim_point, sim_times, view)
+    else:
+        name, video_signal = "motion energy", signals["motion energy"]
+        rendered = Clip(np.stack(list(replay.frames(sim_times, view)))[..., ::-1], clip.fps, "simulation")
+        sim_signal = motion_signals(rendered)["motion energy"]
+    alignment = align(clip.times(), video_signal, sim_times, sim_signal, sim_period, period.period_s, earliest)
+    aligned_sim = np.stack([np.interp(alignment.sim_time(clip.times()), sim_times, c) for c in np.asarray(sim_signal).reshape(len(sim_times), -1).T], axis=1)
+    result = {
+        "video": clip.source, "frames": clip.count, "fps": clip.fps, "duration_s": round(clip.duration_s, 4),
+        "stroke": stroke.name,
+        "video_stroke_period_s": round(period.period_s, 4),
+        "video_stroke_rate_per_min": round(period.rate_per_min, 2),
+        "confidence": round(period.confidence, 3),
+        "period_signal": period.source,
+        "sim_stroke_period_s": round(sim_period, 4),
+        "sim_stroke_rate_per_min": round(60.0 / sim_period, 2),
+        "stroke_rate_difference_per_min": round(period.rate_per_min - 60.0 / sim_period, 2),
+        "phase_offset_s": round(alignment.phase_offset_s, 4),
+        "phase_offset_fraction": round(alignment.phase_offset_s / sim_period, 4),
+        "alignment_signal": name,
+        "alignment_correlation": round(alignment.correlation, 3),
+        "alignment_time_scale": round(alignment.time_scale, 4),
+    }  # fmt: skip
+    comparison = Comparison(result, clip, period, alignment, view, video_signal, aligned_sim, name, track)
+    if track is not None:
+        if track.valid().sum() < 3:
+            raise SwimbenchError("the tracked point was lost on nearly every frame; mark it again on a frame where it is clear")
+        sim_path = replay.projected(sim_point, alignment.sim_time(clip.times()), view)
+        error, comparison.sim_path = path_error(track.points, sim_path)
+        result.update(path_error=round(error, 4), sim_point=sim_point, tracked_frames=int(track.valid().sum()), tracker=track.method)
+    _stage(progress, 1.0, "done")
+    return comparison, replay
+
+
+def write_comparison_video(comparison: Comparison, replay: Replay, path, progress=None):
+    """simulation | reference, frame by frame on the footage's clock, paths drawn as they grow."""
+    clip = comparison.clip
+    times = clip.times()
+    sim_frames = replay.frames(comparison.alignment.sim_time(times), comparison.view)
+    track, sim_path = comparison.track, comparison.sim_path
+    sim_pixels = None
+    if track is not None:
+        sim_pixels = replay.projected(comparison.result["sim_point"], comparison.alignment.sim_time(times), comparison.view)
+
+    def frames():
+        for k, (sim_rgb, reference) in enumerate(zip(sim_frames, clip.frames)):
+            label = f"t {times[k]:5.2f} s   sim {comparison.alignment.sim_time(times[k]):5.2f} s"
+            yield side_by_side(np.ascontiguousarray(sim_rgb[..., ::-1]), reference, label,
+                               None if track is None else track.points[: k + 1], None if sim_pixels is None else sim_pixels[: k + 1])  # fmt: skip
+            if progress is not None:
+                progress((k + 1) / clip.count, "writing the comparison video")
+
+    return write_video(path, frames(), clip.fps)

@@ -1,0 +1,170 @@
+"""Point tracking through a clip: CSRT (opencv-contrib), with template matching as the
+fallback (when CSRT is missing or loses the point), anchored on the user's marks; any frame can be corrected by hand and only the
+stretch up to the next mark is tracked again.  Trajectories export as CSV (time, x, y)."""
+
+from __future__ import annotations
+
+import csv
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from sim.errors import SwimbenchError
+
+from .clip import Clip
+
+MIN_MATCH = 0.4  # normalised correlation below which template matching calls the point lost
+
+
+def _csrt_factory():
+    """The CSRT constructor of whichever OpenCV build is installed, or None."""
+    for owner in (cv2, getattr(cv2, "legacy", None)):
+        factory = getattr(owner, "TrackerCSRT_create", None)
+        if factory is not None:
+            return factory
+    return None
+
+
+def available_methods() -> tuple[str, ...]:
+    return ("csrt", "template") if _csrt_factory() is not None else ("template",)
+
+
+@dataclass
+class Track:
+    """A point's path: one row per frame, NaN where it was lost; `anchors` are the user's marks."""
+
+    times: np.ndarray
+    points: np.ndarray  # (N, 2) clip pixels
+    anchors: dict[int, tuple[float, float]] = field(default_factory=dict)
+    method: str = "csrt"
+
+    def valid(self) -> np.ndarray:
+        return np.isfinite(self.points).all(axis=1)
+
+
+class _Follower:
+    """One tracker run along consecutive frames from a marked point."""
+
+    def __init__(self, method: str, frame: np.ndarray, point, box_px: int) -> None:
+        self.point = np.asarray(point, float)
+        half = box_px // 2
+        self.half = half
+        padded = cv2.copyMakeBorder(frame, half, half, half, half, cv2.BORDER_REPLICATE)
+        x, y = (int(round(v)) for v in self.point)
+        self.template = padded[y : y + 2 * half + 1, x : x + 2 * half + 1]
+        self.tracker = None
+        if method == "csrt":
+            self.tracker = _csrt_factory()()
+            self.tracker.init(frame, (x - half, y - half, 2 * half + 1, 2 * half + 1))
+            self.offset = self.point - (x, y)
+
+    def next(self, frame: np.ndarray) -> np.ndarray:
+        point = None
+        if self.tracker is not None:
+            ok, box = self.tracker.update(frame)
+            if ok:
+                point = np.array([box[0] + box[2] / 2.0 - 0.5, box[1] + box[3] / 2.0 - 0.5]) + self.offset
+        if point is None and np.isfinite(self.point).all():
+            point = self._match(frame)
+        self.point = point if point is not None else self.point
+        return point if point is not None else np.full(2, np.nan)
+
+    def _match(self, frame: np.ndarray) -> np.ndarray | None:
+        """The mark's patch searched for within two box sizes of the last position."""
+        h = self.half
+        reach = 2 * h
+        x, y = (int(round(v)) for v in self.point)
+        padded = cv2.copyMakeBorder(frame, reach + h, reach + h, reach + h, reach + h, cv2.BORDER_REPLICATE)
+        window = padded[y : y + 2 * (reach + h) + 1, x : x + 2 * (reach + h) + 1]
+        scores = cv2.matchTemplate(window, self.template, cv2.TM_CCOEFF_NORMED)
+        _, best, _, (bx, by) = cv2.minMaxLoc(scores)
+        if best < MIN_MATCH:
+            return None
+        dx, dy = bx, by
+        if 0 < bx < scores.shape[1] - 1:  # sub-pixel by a parabola through the peak
+            a, b, c = scores[by, bx - 1], scores[by, bx], scores[by, bx + 1]
+            dx += 0.5 * (a - c) / min(a - 2 * b + c, -1e-9)
+        if 0 < by < scores.shape[0] - 1:
+            a, b, c = scores[by - 1, bx], scores[by, bx], scores[by + 1, bx]
+            dy += 0.5 * (a - c) / min(a - 2 * b + c, -1e-9)
+        return np.array([x - reach + dx, y - reach + dy], dtype=float)
+
+
+def _box_px(clip: Clip, box_px: int | None) -> int:
+    return int(box_px or max(15, min(clip.size) // 8))
+
+
+def _check_point(clip: Clip, frame: int, point) -> tuple[float, float]:
+    x, y = float(point[0]), float(point[1])
+    w, h = clip.size
+    if not (0 <= x < w and 0 <= y < h):
+        raise SwimbenchError(f"point ({x:g}, {y:g}) lies outside the {w}x{h} frame")
+    if not 0 <= frame < clip.count:
+        raise SwimbenchError(f"frame {frame} is outside the clip (0..{clip.count - 1})")
+    return x, y
+
+
+def _run(clip: Clip, track: Track, start: int, stop: int, box_px: int, progress=None) -> None:
+    """Track from the mark at `start` towards `stop` (exclusive; backwards when stop < start)."""
+    step = 1 if stop > start else -1
+    follower = _Follower(track.method, clip.frames[start], track.anchors[start], box_px)
+    track.points[start] = track.anchors[start]
+    for k in range(start + step, stop, step):
+        track.points[k] = follower.next(clip.frames[k])
+        if progress is not None:
+            progress()
+
+
+def track_point(clip: Clip, point, start_s: float = 0.0, method: str | None = None, box_px: int | None = None, progress=None) -> Track:
+    """Track the point marked at (x, y) on the frame at `start_s`, forwards and backwards through the clip.
+    `progress(done, total)` hears about every frame."""
+    method = method or available_methods()[0]
+    if method not in available_methods():
+        raise SwimbenchError(f"tracker '{method}' is not available here; use one of {', '.join(available_methods())}")
+    start = clip.index_at(start_s)
+    track = Track(clip.times(), np.full((clip.count, 2), np.nan), {start: _check_point(clip, start, point)}, method)
+    done = [0]
+
+    def tick():
+        done[0] += 1
+        if progress is not None:
+            progress(done[0], clip.count - 1)
+
+    _run(clip, track, start, clip.count, _box_px(clip, box_px), tick)
+    _run(clip, track, start, -1, _box_px(clip, box_px), tick)
+    return track
+
+
+def correct(clip: Clip, track: Track, frame: int, point, box_px: int | None = None) -> Track:
+    """Put the point where the user says on one frame and track again from there to the next mark."""
+    track.anchors[frame] = _check_point(clip, frame, point)
+    later = [k for k in track.anchors if k > frame]
+    _run(clip, track, frame, min(later) if later else clip.count, _box_px(clip, box_px))
+    return track
+
+
+def save_csv(track: Track, path: str | Path, scale: float = 1.0) -> Path:
+    """Kinovea-style trajectory: time (s), x, y (pixels of the original footage, y down); lost frames left empty."""
+    path = Path(path)
+    try:
+        with open(path, "w", newline="") as f:
+            out = csv.writer(f)
+            out.writerow(["time", "x", "y"])
+            for t, (x, y) in zip(track.times, track.points / scale):
+                out.writerow([f"{t:.4f}", "" if np.isnan(x) else f"{x:.2f}", "" if np.isnan(y) else f"{y:.2f}"])
+    except OSError as e:
+        raise SwimbenchError(f"{path}: cannot write the trajectory: {e.strerror}") from None
+    return path
+
+
+def parse_track(text: str) -> tuple[tuple[float, float], float]:
+    """`X,Y[@T]` as on the command line: a point in pixels, marked on the frame at T seconds."""
+    spec, _, at = text.partition("@")
+    try:
+        x, y = (float(v) for v in spec.split(","))
+        t = float(at) if at else 0.0
+    except ValueError:
+        raise SwimbenchError(f"--track expects X,Y or X,Y@T (pixels, and seconds of the clip), got {text!r}") from None
+    return (x, y), t
