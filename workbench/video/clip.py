@@ -6,10 +6,13 @@ here walks all frames, often more than once.
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
-import cv2
+os.environ.setdefault("OPENCV_FFMPEG_LOGLEVEL", "-8")  # FFmpeg's own complaints about a bad file; ours say it better
+
+import cv2  # noqa: E402
 import numpy as np
 
 from sim.errors import SwimbenchError

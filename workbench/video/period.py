@@ -99,7 +99,7 @@ def estimate_period(signal: np.ndarray, fps: float, expected_s: float | None = N
         for multiple in (2, 3):
             found = _peak(r, multiple * lag, max(1, int(0.1 * lag)))
             if found and found[1] > 0.5 * best and abs(np.log(found[0] / fps / expected_s)) < abs(np.log(lag / fps / expected_s)):
-                lag = found[0] / multiple
+                lag = found[0]
     lags, heights = [], []
     for k in range(1, int((n * 0.75) // lag) + 1):  # every repeat the clip holds refines the period
         found = _peak(r, k * lag, max(1, int(0.15 * lag)))

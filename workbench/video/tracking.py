@@ -66,16 +66,24 @@ class _Follower:
             ok, box = self.tracker.update(frame)
             if ok:
                 point = np.array([box[0] + box[2] / 2.0 - 0.5, box[1] + box[3] / 2.0 - 0.5]) + self.offset
+                if not self._plausible(point, frame):
+                    point = None
         if point is None and np.isfinite(self.point).all():
             point = self._match(frame)
         self.point = point if point is not None else self.point
         return point if point is not None else np.full(2, np.nan)
 
+    def _plausible(self, point: np.ndarray, frame: np.ndarray) -> bool:
+        """Inside the frame, and no farther from the last position than a box size in one frame."""
+        inside = 0 <= point[0] < frame.shape[1] and 0 <= point[1] < frame.shape[0]
+        return inside and not (np.isfinite(self.point).all() and np.linalg.norm(point - self.point) > 2 * self.half)
+
     def _match(self, frame: np.ndarray) -> np.ndarray | None:
         """The mark's patch searched for within two box sizes of the last position."""
         h = self.half
         reach = 2 * h
-        x, y = (int(round(v)) for v in self.point)
+        x = int(np.clip(round(self.point[0]), 0, frame.shape[1] - 1))
+        y = int(np.clip(round(self.point[1]), 0, frame.shape[0] - 1))
         padded = cv2.copyMakeBorder(frame, reach + h, reach + h, reach + h, reach + h, cv2.BORDER_REPLICATE)
         window = padded[y : y + 2 * (reach + h) + 1, x : x + 2 * (reach + h) + 1]
         scores = cv2.matchTemplate(window, self.template, cv2.TM_CCOEFF_NORMED)
@@ -89,7 +97,8 @@ class _Follower:
         if 0 < by < scores.shape[0] - 1:
             a, b, c = scores[by - 1, bx], scores[by, bx], scores[by + 1, bx]
             dy += 0.5 * (a - c) / min(a - 2 * b + c, -1e-9)
-        return np.array([x - reach + dx, y - reach + dy], dtype=float)
+        point = np.array([x - reach + dx, y - reach + dy], dtype=float)
+        return point if 0 <= point[0] < frame.shape[1] and 0 <= point[1] < frame.shape[0] else None
 
 
 def _box_px(clip: Clip, box_px: int | None) -> int:

@@ -1,0 +1,86 @@
+"""Reference clips with a known truth, rendered from the simulator through a camera, light and
+lens unlike the comparison's: what `videos/` ships and what the tests measure against.
+
+    python3 -m workbench.video.reference videos/     # writes the shipped clips and their .json
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from sim.stroke import load_stroke, resolve_stroke
+
+from .clip import Clip, write_video
+from .render import Replay, View, footage_look
+
+
+@dataclass
+class Look:
+    """How the footage differs from a clean render."""
+
+    headlight: tuple[tuple[float, float, float], tuple[float, float, float]] = ((0.3, 0.3, 0.35), (0.8, 0.75, 0.6))
+    tint: tuple[float, float, float] = (1.05, 1.0, 0.85)
+    noise: float = 6.0
+    blur: float = 1.0
+    shake_px: float = 1.5
+    jpeg_quality: int = 70
+
+
+@dataclass
+class ReferenceSpec:
+    stroke: str = "breaststroke"
+    start_s: float = 3.7  # the simulation time of the clip's first frame
+    seconds: float = 6.0
+    fps: float = 25.0
+    view: View = field(default_factory=lambda: View(azimuth=100.0, elevation=-22.0, distance=3.8, width=200, height=150))
+    look: Look = field(default_factory=Look)
+    seed: int = 0
+    points: tuple[str, ...] = ("hand_r", "head")
+
+
+def render_reference(spec: ReferenceSpec) -> tuple[Clip, dict]:
+    """The clip and its truth: period, phase offset and the points' pixel paths per frame."""
+    stroke = load_stroke(resolve_stroke(spec.stroke))
+    replay = Replay(stroke, spec.start_s + spec.seconds + 0.5)
+    times = spec.start_s + np.arange(int(round(spec.seconds * spec.fps))) / spec.fps
+    rng = np.random.default_rng(spec.seed)
+    look = spec.look
+    frames = [footage_look(f, rng, look.noise, look.blur, look.shake_px, look.tint, look.jpeg_quality) for f in replay.frames(times, spec.view, look.headlight)]
+    truth = {
+        "stroke": spec.stroke, "period_s": stroke.period_s, "fps": spec.fps, "frames": len(frames),
+        "sim_time_of_first_frame_s": spec.start_s, "phase_offset_s": round(spec.start_s % stroke.period_s, 6),
+        "camera": asdict(spec.view), "look": asdict(look), "seed": spec.seed,
+        "paths_px": {p: np.round(replay.projected(p, times, spec.view), 2).tolist() for p in spec.points},
+    }  # fmt: skip
+    replay.close()
+    return Clip(np.stack(frames), spec.fps, f"rendered {spec.stroke}"), truth
+
+
+SHIPPED = {
+    "breaststroke_poolside": ReferenceSpec(),
+    "front_crawl_poolside": ReferenceSpec(
+        stroke="front_crawl", start_s=4.1, fps=30.0, seed=1,
+        view=View(azimuth=82.0, elevation=-18.0, distance=4.2, width=200, height=150),
+        look=Look(headlight=((0.4, 0.42, 0.45), (0.55, 0.6, 0.7)), tint=(0.9, 1.0, 1.1), noise=8.0, blur=1.3, shake_px=2.0),
+    ),
+}  # fmt: skip
+
+
+def write_shipped(folder: str | Path) -> list[Path]:
+    folder = Path(folder)
+    written = []
+    for name, spec in SHIPPED.items():
+        clip, truth = render_reference(spec)
+        written.append(write_video(folder / f"{name}.mp4", clip.frames, clip.fps))
+        (folder / f"{name}.json").write_text(json.dumps(truth, indent=1) + "\n")
+    return written
+
+
+if __name__ == "__main__":
+    for path in write_shipped(sys.argv[1] if len(sys.argv) > 1 else "videos"):
+        print(path)
