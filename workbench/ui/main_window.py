@@ -24,6 +24,7 @@ from workbench.session import SPEEDS, Session
 from .panels import ControlPanel, EnvironmentPanel, PlotsPanel
 from .sim_view import SimulationView
 from .timeline import TimelineEditor
+from .video_panel import VideoPanel
 
 FRAME_MS = 25  # aim above 30 frames a second: frames take 15-20 ms to make
 PLOT_EVERY_FRAMES = 60  # every 2 s: a plot redraw costs several frames
@@ -81,6 +82,12 @@ class MainWindow(QMainWindow):
             dock.setObjectName(title)
             dock.setWidget(widget)
             self.addDockWidget(area, dock)
+        self.video_panel = VideoPanel(self.session)
+        self.video_dock = QDockWidget("Reference video", self)
+        self.video_dock.setObjectName("Reference video")
+        self.video_dock.setWidget(self.video_panel)
+        self.addDockWidget(Qt.LeftDockWidgetArea, self.video_dock)
+        self.tabifyDockWidget(self.findChild(QDockWidget, "Plots"), self.video_dock)
 
         self._build_actions()
         self.document.subscribe(lambda _: self._update_title())
@@ -111,6 +118,7 @@ class MainWindow(QMainWindow):
         self._action(files, "&New", self.new_stroke, QKeySequence.New)
         self._action(files, "&Open...", self.open_dialog, QKeySequence.Open)
         self.recent_menu = files.addMenu("Open &Recent")
+        self._action(files, "Open reference &video...", lambda: (self.video_dock.raise_(), self.video_panel.open_dialog()))
         self._action(files, "&Save", self.save, QKeySequence.Save)
         self._action(files, "Save &As...", self.save_as, QKeySequence.SaveAs)
         files.addSeparator()
@@ -291,6 +299,7 @@ class MainWindow(QMainWindow):
         if self.maybe_save():
             autosave_path().unlink(missing_ok=True)
             self.timer.stop()
+            self.video_panel.close_panel()
             self.view.scene.close()
             event.accept()
         else:

@@ -15,6 +15,7 @@ from sim.errors import SwimbenchError
 
 from .clip import Clip
 
+MAX_JUMP_BOXES = 2  # a point moves at most this many box sizes between frames
 MIN_MATCH = 0.4  # normalised correlation below which template matching calls the point lost
 
 
@@ -74,14 +75,14 @@ class _Follower:
         return point if point is not None else np.full(2, np.nan)
 
     def _plausible(self, point: np.ndarray, frame: np.ndarray) -> bool:
-        """Inside the frame, and no farther from the last position than a box size in one frame."""
+        """Inside the frame, and no farther from the last position than two box sizes in one frame."""
         inside = 0 <= point[0] < frame.shape[1] and 0 <= point[1] < frame.shape[0]
-        return inside and not (np.isfinite(self.point).all() and np.linalg.norm(point - self.point) > 2 * self.half)
+        return inside and not (np.isfinite(self.point).all() and np.linalg.norm(point - self.point) > MAX_JUMP_BOXES * 2 * self.half)
 
     def _match(self, frame: np.ndarray) -> np.ndarray | None:
         """The mark's patch searched for within two box sizes of the last position."""
         h = self.half
-        reach = 2 * h
+        reach = MAX_JUMP_BOXES * 2 * h
         x = int(np.clip(round(self.point[0]), 0, frame.shape[1] - 1))
         y = int(np.clip(round(self.point[1]), 0, frame.shape[0] - 1))
         padded = cv2.copyMakeBorder(frame, reach + h, reach + h, reach + h, reach + h, cv2.BORDER_REPLICATE)
