@@ -15,7 +15,7 @@ from matplotlib.figure import Figure
 from PyQt5.QtCore import QPointF, QRectF, Qt, QThread, QTimer, pyqtSignal
 from PyQt5.QtGui import QColor, QImage, QPainter, QPainterPath, QPen
 from PyQt5.QtWidgets import (
-    QCheckBox, QComboBox, QFileDialog, QHBoxLayout, QLabel, QMessageBox, QProgressBar, QPushButton, QSizePolicy, QSlider,
+    QCheckBox, QComboBox, QFileDialog, QHBoxLayout, QLabel, QMessageBox, QProgressBar, QSizePolicy, QSlider, QToolButton,
     QVBoxLayout, QWidget,
 )  # fmt: skip
 
@@ -79,7 +79,7 @@ class FootageView(QWidget):
         self.player, self.sim_frame = player, sim_frame
         self.mode = "side by side"
         self.opacity = 0.5
-        self.setMinimumSize(320, 160)
+        self.setMinimumSize(240, 160)
         self.setSizePolicy(QSizePolicy.Expanding, QSizePolicy.Expanding)
 
     def _rects(self) -> tuple[QRectF | None, QRectF | None]:
@@ -200,13 +200,13 @@ class VideoPanel(QWidget):
         self.sync = QCheckBox("sync")
         self.sync.setToolTip("show the frame matching the simulation's time")
         self.sync.toggled.connect(lambda on: setattr(self.player, "synced", on))
-        self.event_button = self._button("Mark common event", lambda: self.player.mark_common_event(self.session.sim.time),
+        self.event_button = self._button("Mark event", lambda: self.player.mark_common_event(self.session.sim.time),
                                          "the frame showing and the simulation now are the same moment of the stroke")  # fmt: skip
         self.offset = spin_box(-30.0, 30.0, 1.0 / 30.0, 3, " s", 0.0, "shift the footage against the simulation")
         self.offset.valueChanged.connect(self.player.set_offset)
-        self.mode = QComboBox()
-        self.mode.addItems(["side by side", "overlay"])
-        self.mode.currentTextChanged.connect(self._set_mode)
+        self.overlay = QCheckBox("overlay")
+        self.overlay.setToolTip("draw the footage over the simulation instead of beside it")
+        self.overlay.toggled.connect(lambda on: self._set_mode("overlay" if on else "side by side"))
         self.opacity = QSlider(Qt.Horizontal)
         self.opacity.setRange(0, 100)
         self.opacity.setValue(50)
@@ -221,7 +221,6 @@ class VideoPanel(QWidget):
         self.progress.setRange(0, 100)
         self.status = QLabel("")
         self.metrics = QLabel("")
-        self.metrics.setStyleSheet("font-family: monospace;")
         self.metrics.setTextInteractionFlags(Qt.TextSelectableByMouse)
         self.figure = Figure(figsize=(4, 1.6), dpi=72)
         self.figure.subplots_adjust(left=0.1, right=0.98, top=0.85, bottom=0.22)
@@ -235,9 +234,9 @@ class VideoPanel(QWidget):
         layout = QVBoxLayout(self)
         layout.addWidget(self.footage, 1)
         layout.addWidget(self.scrubber)
-        for widgets in ((self.open_button, self.play_button, self.back_button, self.forward_button, self.speed),
-                        (self.sync, self.event_button, QLabel("offset"), self.offset),
-                        (self.mode, self.opacity),
+        for widgets in ((self.open_button, self.play_button, self.back_button, self.forward_button),
+                        (self.speed, self.sync, self.event_button),
+                        (self.overlay, self.opacity, QLabel("offset"), self.offset),
                         (self.track_box, self.csv_button, self.analyse_button),
                         (self.progress, self.cancel_button)):  # fmt: skip
             row = QHBoxLayout()
@@ -255,8 +254,10 @@ class VideoPanel(QWidget):
         self.timer.timeout.connect(self.tick)
         self.timer.start(TICK_MS)
 
-    def _button(self, text: str, slot, tip: str = "") -> QPushButton:
-        button = QPushButton(text)
+    def _button(self, text: str, slot, tip: str = "") -> QToolButton:
+        """Tool buttons, narrower than push buttons: the panel shares a dock with the plots."""
+        button = QToolButton()
+        button.setText(text)
         button.setToolTip(tip)
         button.clicked.connect(slot)
         return button
@@ -316,10 +317,9 @@ class VideoPanel(QWidget):
             self.scrubber.setRange(0, player.clip.count - 1)
             self.scrubber.setValue(player.index)
             self.scrubber.blockSignals(False)
-        for box, value in ((self.sync, player.synced),):
-            box.blockSignals(True)
-            box.setChecked(value)
-            box.blockSignals(False)
+        self.sync.blockSignals(True)
+        self.sync.setChecked(player.synced)
+        self.sync.blockSignals(False)
         if abs(self.offset.value() - player.offset_s) > 1e-9:
             self.offset.blockSignals(True)
             self.offset.setValue(player.offset_s)

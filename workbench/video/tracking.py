@@ -103,7 +103,7 @@ class _Follower:
 
 
 def _box_px(clip: Clip, box_px: int | None) -> int:
-    return int(box_px or max(15, min(clip.size) // 8))
+    return int(box_px or max(15, min(clip.size) // 6))  # a hand with some of its forearm: CSRT holds on better
 
 
 def _check_point(clip: Clip, frame: int, point) -> tuple[float, float]:
