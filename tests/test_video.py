@@ -125,6 +125,7 @@ def test_bad_footage_gets_a_clear_message(tmp_path, capsys):
     short = write_video(tmp_path / "short.avi", frames, 30.0)
     assert "less than two strokes" in _run(capsys, str(short), "--stroke", "breaststroke")
     assert "outside" in _run(capsys, str(short), "--stroke", "breaststroke", "--fps", "10", "--track", "500,500")
+    assert "outside" in _run(capsys, str(short), "--fps", "10", "--roi", "500,500,20,20")
     assert "--track" in _run(capsys, str(short), "--csv", str(tmp_path / "p.csv"))
 
 

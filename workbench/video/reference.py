@@ -1,7 +1,8 @@
 """Reference clips with a known truth, rendered from the simulator through a camera, light and
 lens unlike the comparison's: what `videos/` ships and what the tests measure against.
 
-    python3 -m workbench.video.reference videos/     # writes the shipped clips and their .json
+    python3 -m workbench.video.reference videos/                  # writes the shipped clips and their .json
+    python3 -m workbench.video.reference --check CLIP [X,Y@T]     # the comparison's errors against CLIP's .json
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ import numpy as np
 
 from sim.stroke import load_stroke, resolve_stroke
 
-from .clip import Clip, write_video
+from .clip import Clip, open_clip, write_video
 from .render import Replay, View, footage_look
 
 
@@ -81,6 +82,35 @@ def write_shipped(folder: str | Path) -> list[Path]:
     return written
 
 
+def check(clip_path: str | Path, track: str | None = None, point: str = "hand_r") -> dict:
+    """How far `compare` lands from a clip's truth (its .json beside it): period, offset, tracking."""
+    from .compare import compare
+    from .tracking import parse_track, track_point
+
+    clip_path = Path(clip_path)
+    truth = json.loads(clip_path.with_suffix(".json").read_text())
+    clip = open_clip(clip_path)
+    tracked = None
+    if track:
+        mark, at = parse_track(track)
+        tracked = track_point(clip, mark, at)
+    comparison, replay = compare(clip, load_stroke(resolve_stroke(truth["stroke"])), track=tracked, sim_point=point)
+    replay.close()
+    period, r = truth["period_s"], comparison.result
+    offset_error = (r["phase_offset_s"] - truth["phase_offset_s"] + period / 2) % period - period / 2
+    out = {
+        "clip": str(clip_path), "period_error_percent": round(100 * (r["video_stroke_period_s"] / period - 1), 2),
+        "offset_error_frames": round(offset_error * clip.fps, 2), "alignment_signal": r["alignment_signal"],
+    }  # fmt: skip
+    if tracked is not None:
+        error = np.linalg.norm(tracked.points - np.array(truth["paths_px"][point]), axis=1)
+        out.update(track_error_mean_px=round(float(np.nanmean(error)), 2), track_error_median_px=round(float(np.nanmedian(error)), 2), path_error=r["path_error"])
+    return out
+
+
 if __name__ == "__main__":
-    for path in write_shipped(sys.argv[1] if len(sys.argv) > 1 else "videos"):
-        print(path)
+    if sys.argv[1:2] == ["--check"]:
+        print(json.dumps(check(*sys.argv[2:4])))
+    else:
+        for path in write_shipped(sys.argv[1] if len(sys.argv) > 1 else "videos"):
+            print(path)
