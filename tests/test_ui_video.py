@@ -107,7 +107,7 @@ def test_the_analysis_runs_off_the_gui_thread_and_synchronises(window, qtbot):
     panel.open_path(BREASTSTROKE_CLIP)
     with qtbot.waitSignal(panel.analysed, timeout=120000) as blocker:
         qtbot.mouseClick(panel.analyse_button, Qt.LeftButton)
-        assert panel.progress.isVisible() and not panel.analyse_button.isEnabled()
+        assert panel.progress.isVisible() and not panel.analyse_button.isEnabled() and not panel.open_button.isEnabled()
     result = blocker.args[0]
     assert result["video_stroke_period_s"] == pytest.approx(1.496, rel=0.03)
     assert "phase offset" in panel.metrics.text() and "/min" in panel.metrics.text()

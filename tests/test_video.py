@@ -9,7 +9,6 @@ import cv2
 import numpy as np
 import pytest
 
-from sim.errors import SwimbenchError
 from sim.stroke import load_stroke, resolve_stroke
 from synthetic_video import swinging_arm
 from workbench.cli import main

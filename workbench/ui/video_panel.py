@@ -308,8 +308,10 @@ class VideoPanel(QWidget):
 
     def _player_changed(self, player: Player) -> None:
         has_clip = player.clip is not None
+        idle = self.worker is None
+        self.open_button.setEnabled(idle)  # a result must land on the clip it was made from
         for w in (self.play_button, self.back_button, self.forward_button, self.scrubber, self.sync, self.event_button, self.offset, self.track_box, self.analyse_button):
-            w.setEnabled(has_clip and self.worker is None)
+            w.setEnabled(has_clip and idle)
         self.csv_button.setEnabled(player.track is not None)
         self.play_button.setText("Pause" if player.playing else "Play")
         if has_clip:

@@ -99,7 +99,7 @@ def write_comparison_video(comparison: Comparison, replay: Replay, path, progres
     clip = comparison.clip
     times = clip.times()
     sim_frames = replay.frames(comparison.alignment.sim_time(times), comparison.view)
-    track, sim_path = comparison.track, comparison.sim_path
+    track = comparison.track
     sim_pixels = None
     if track is not None:
         sim_pixels = replay.projected(comparison.result["sim_point"], comparison.alignment.sim_time(times), comparison.view)
