@@ -27,6 +27,7 @@ from .panels import ControlPanel, EnvironmentPanel, PlotsPanel
 from .jobs import Job, start_job
 from .sim_view import SimulationView
 from .timeline import DocumentCommand, TimelineEditor
+from .video_panel import VideoPanel
 
 FRAME_MS = 25  # aim above 30 frames a second: frames take 15-20 ms to make
 PLOT_EVERY_FRAMES = 60  # every 2 s: a plot redraw costs several frames
@@ -83,6 +84,8 @@ class MainWindow(QMainWindow):
         self.panels: list[QDockWidget] = []
         for title, widget in (("Plots", self.plots), ("Environment", self.environment), ("Control", self.control)):
             self.add_panel(title, widget)
+        self.video_panel = VideoPanel(self.session)
+        self.video_dock = self.add_panel("Reference video", self.video_panel)
 
         self._build_actions()
         self.document.subscribe(lambda _: self._update_title())
@@ -125,6 +128,7 @@ class MainWindow(QMainWindow):
         self._action(files, "&New", self.new_stroke, QKeySequence.New)
         self._action(files, "&Open...", self.open_dialog, QKeySequence.Open)
         self.recent_menu = files.addMenu("Open &Recent")
+        self._action(files, "Open reference &video...", lambda: (self.video_dock.raise_(), self.video_panel.open_dialog()))
         self._action(files, "&Save", self.save, QKeySequence.Save)
         self._action(files, "Save &As...", self.save_as, QKeySequence.SaveAs)
         self._action(files, "&Export...", lambda: ExportDialog(self.document.stroke.copy(), self.document.path and self.document.path.parent, self).open())
@@ -326,6 +330,7 @@ class MainWindow(QMainWindow):
                 self.job.requestInterruption()
                 self.job.wait()
             self.timer.stop()
+            self.video_panel.close_panel()
             self.view.scene.close()
             event.accept()
         else:
