@@ -64,6 +64,7 @@ class MainWindow(QMainWindow):
         self.hud = QLabel()
         self.hud.setStyleSheet("font-family: monospace; padding: 2px 6px;")
         self.hud.setSizePolicy(QSizePolicy.Ignored, QSizePolicy.Preferred)  # a long line must not widen the window
+        self.hud.setWordWrap(True)  # it wraps instead
         self.timeline = TimelineEditor(self.document, self.undo_stack)
         self.timeline.scrubbed.connect(self.scrub)
         self.timeline.select_dofs(["shoulder_l_flex", "shoulder_r_flex"])
