@@ -19,7 +19,7 @@ from . import control, fluid, mujoco_c, steering
 from .metrics import orientation_deg, run_metrics
 from .body import DOFS, SEGMENTS, BodyModel
 from .errors import SwimbenchError
-from .stroke import PERTURBATIONS, Stroke
+from .stroke import PERTURBATIONS, POLICIES, Stroke
 from .targets import Target
 
 MAX_LINEAR_SPEED = 30.0  # m/s: faster than this is a blown-up simulation
@@ -113,7 +113,10 @@ class Simulation:
     ``layers``: "basic" (the stroke alone), "cycle" (plus per-cycle weights
     toward the target) or "full" (plus the continuous rules in ``rules`` that
     the stroke enables).  ``fixed_weights`` overrides the per-cycle policy
-    every cycle.  Writing ``fluid_params`` (see ``sim.fluid.P_*``) or moving an
+    every cycle.  ``policy`` ("calibration", "model" or "fixed"; default the
+    stroke's ``per_cycle.policy``) is how the per-cycle layer chooses them: a
+    fixed policy uses the stroke's tuned weights every cycle, target or not.
+    Writing ``fluid_params`` (see ``sim.fluid.P_*``) or moving an
     interactive target changes a running simulation.
     """
 
@@ -126,10 +129,13 @@ class Simulation:
     layers: str = "full"
     rules: tuple[str, ...] = steering.RULES
     fixed_weights: dict[str, float] | None = None
+    policy_name: str | None = None
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.torso_boost_l <= 3.0:
             raise SwimbenchError(f"torso boost must be between 0 and 3 L, got {self.torso_boost_l}")
+        if self.policy_name is not None and self.policy_name not in POLICIES:
+            raise SwimbenchError(f"policy must be one of {', '.join(POLICIES)}, got '{self.policy_name}'")
         if self.layers not in steering.LAYERS:
             raise SwimbenchError(f"layers must be one of {', '.join(steering.LAYERS)}, got '{self.layers}'")
         self.body = BodyModel.build(self.timestep)
@@ -155,7 +161,12 @@ class Simulation:
         self.tracks = control.pack_tracks([stroke.basic] + [stroke.perturbations[n] for n in PERTURBATIONS])
         self.r0 = steering.initial_rotation(stroke.initial["pitch_deg"])
         self.policy = None
-        if stroke.calibration is not None:
+        self.policy_in_use = self.policy_name or stroke.per_cycle["policy"]
+        if self.policy_in_use == "model":
+            if stroke.per_cycle["model"] is None:
+                raise SwimbenchError(f"stroke '{stroke.name}' has no identified model for the per-cycle layer; run `swimbench identify {stroke.name}`")
+            self.policy = steering.CyclePolicy(steering.TurningModel.from_dict(stroke.per_cycle["model"]), self.r0)
+        elif self.policy_in_use == "calibration" and stroke.calibration is not None:
             self.policy = steering.CyclePolicy(steering.Calibration.from_dict(stroke.calibration), self.r0)
 
     def reset(self) -> None:
@@ -207,7 +218,12 @@ class Simulation:
             self.weights[:] = [self.fixed_weights.get(n, 0.0) for n in PERTURBATIONS]
             return
         self.weights[:] = 0.0
-        if self.layers == "basic" or self.target is None:
+        if self.layers == "basic":
+            return
+        if self.policy_in_use == "fixed":
+            self.weights[:] = [self.stroke.per_cycle["weights"].get(n, 0.0) for n in PERTURBATIONS]
+            return
+        if self.target is None:
             return
         if self.policy is None:
             raise SwimbenchError(f"stroke '{self.stroke.name}' has no calibration for the per-cycle layer; run `swimbench calibrate {self.stroke.name}`")

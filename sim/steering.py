@@ -77,25 +77,72 @@ class Calibration:
 
     def weight_for(self, name: str, wanted_deg: float, speed: float) -> float:
         """The weight that turns `wanted_deg` (>= 0) per cycle at `speed`: the table inverted."""
-        if wanted_deg <= 0.0:
-            return 0.0
         table = np.array(self.turn_deg[name])  # (speeds, weights)
         speeds = np.array(self.speeds_mps)
         order = np.argsort(speeds)
         at_speed = np.array([np.interp(speed, speeds[order], table[order, j]) for j in range(table.shape[1])])
-        angles = np.concatenate([[0.0], np.maximum.accumulate(np.maximum(at_speed, 0.0))])
-        weights = np.concatenate([[0.0], self.weights])
-        if angles[-1] <= 1e-9:
+        return invert_response(self.weights, at_speed, wanted_deg)
+
+
+def invert_response(weights, turns, wanted_deg: float) -> float:
+    """The weight giving `wanted_deg` on a weight -> turn curve that starts at (0, 0).
+
+    The curve is made monotone (its running maximum), so it inverts by
+    interpolation; the last weight when the wanted turn is out of reach.
+    """
+    if wanted_deg <= 0.0:
+        return 0.0
+    angles = np.concatenate([[0.0], np.maximum.accumulate(np.maximum(np.asarray(turns, dtype=float), 0.0))])
+    if angles[-1] <= 1e-9:
+        return 0.0
+    return float(np.interp(min(wanted_deg, angles[-1]), angles, np.concatenate([[0.0], weights])))
+
+
+MODEL_INPUTS = ("speed_mps", *(f"w_{n}" for n in PERTURBATIONS))
+MODEL_OUTPUTS = ("heading_change_deg", "pitch_change_deg", "roll_change_deg", "speed_next_mps")
+MODEL_WEIGHTS = tuple(np.linspace(0.0, 1.0, 21)[1:])  # where the model is inverted
+
+
+@dataclass(frozen=True)
+class TurningModel:
+    """The identified per-cycle model (workbench.identification), evaluated with numpy alone.
+
+    Each output is ``coefficients @ f`` with ``f[k] = prod_j x[j] ** powers[k][j]``
+    and ``x`` = (speed, the six weights): a polynomial, stored as plain numbers.
+    """
+
+    powers: np.ndarray  # (features, inputs)
+    coefficients: np.ndarray  # (outputs, features)
+    reference: dict[str, float]
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "TurningModel":
+        if tuple(d["inputs"]) != MODEL_INPUTS or tuple(d["outputs"]) != MODEL_OUTPUTS:
+            raise SwimbenchError(f"turning model: expected inputs {', '.join(MODEL_INPUTS)} and outputs {', '.join(MODEL_OUTPUTS)}; re-run `swimbench identify`")
+        return cls(np.array(d["powers"], dtype=float), np.array(d["coefficients"], dtype=float), dict(d.get("reference", {"pitch_deg": 0.0, "roll_deg": 0.0})))
+
+    def predict(self, x: np.ndarray) -> np.ndarray:
+        """Outputs (N, 4) for inputs (N, 7)."""
+        features = np.prod(np.asarray(x, dtype=float)[:, None, :] ** self.powers[None], axis=2)
+        return features @ self.coefficients.T
+
+    def weight_for(self, name: str, wanted_deg: float, speed: float) -> float:
+        """The weight of one sequence whose predicted extra turn, over none, is `wanted_deg`."""
+        if wanted_deg <= 0.0:
             return 0.0
-        # the last weight when the wanted turn is out of reach; a monotone table inverts by interpolation
-        return float(np.interp(min(wanted_deg, angles[-1]), angles, weights))
+        axis, sign = SEQUENCE_AXIS[name]
+        x = np.zeros((len(MODEL_WEIGHTS) + 1, len(MODEL_INPUTS)))
+        x[:, 0] = speed
+        x[1:, 1 + PERTURBATIONS.index(name)] = MODEL_WEIGHTS
+        out = self.predict(x)[:, ("heading", "pitch", "roll").index(axis)]
+        return invert_response(MODEL_WEIGHTS, sign * (out[1:] - out[0]), wanted_deg)
 
 
 @dataclass
 class CyclePolicy:
     """Chooses the six weights at each cycle start from where the target is."""
 
-    calibration: Calibration
+    calibration: Calibration | TurningModel
     r0: np.ndarray
     gain: float = 1.0
 

@@ -36,6 +36,9 @@ PERTURBATIONS: tuple[str, ...] = (
     "pitch_up", "pitch_down", "yaw_left", "yaw_right", "roll_left", "roll_right",
 )
 RULES: tuple[str, ...] = ("palm", "reach")
+# How the per-cycle layer chooses its weights: the calibration table inverted,
+# the identified turning model inverted, or the same weights every cycle.
+POLICIES: tuple[str, ...] = ("calibration", "model", "fixed")
 PERIOD_MIN_S = 0.2
 PERIOD_MAX_S = 10.0
 
@@ -189,6 +192,11 @@ def default_rules() -> dict[str, dict[str, Any]]:
     return {rule: {"enabled": True, "strength": 1.0} for rule in RULES}
 
 
+def default_per_cycle() -> dict[str, Any]:
+    """The per-cycle layer inverts the calibration; no fixed weights, no model."""
+    return {"policy": "calibration", "weights": {}, "model": None}
+
+
 def default_initial() -> dict[str, float]:
     """Start prone (pitch 0; 90 is upright, head up) with the pelvis 0.1 m under the surface."""
     return {"pitch_deg": 0.0, "depth_m": 0.1}
@@ -207,6 +215,7 @@ class Stroke:
     )
     rules: dict[str, dict[str, Any]] = field(default_factory=default_rules)
     calibration: dict[str, Any] | None = None
+    per_cycle: dict[str, Any] = field(default_factory=default_per_cycle)
     initial: dict[str, float] = field(default_factory=default_initial)
     metadata: dict[str, Any] = field(default_factory=dict)
 
@@ -393,9 +402,53 @@ def _read_track_set(check: _Checker, value: Any, path: str) -> TrackSet:
     return tracks
 
 
+MODEL_FIELDS = ("inputs", "outputs", "powers", "features", "coefficients")
+
+
+def _names(check: _Checker, value: Any, path: str) -> list[str]:
+    if not isinstance(value, list):
+        check.fail(path, f"expected an array of names, got {_got(value)}")
+    return [check.string(v, f"{path}[{i}]") for i, v in enumerate(value)]
+
+
+def _matrix(check: _Checker, value: Any, path: str, rows: int, cols: int, what: str) -> None:
+    if not isinstance(value, list) or len(value) != rows or any(not isinstance(r, list) or len(r) != cols for r in value):
+        check.fail(path, f"expected a {rows} x {cols} array of numbers", what)
+    for i, row in enumerate(value):
+        for j, x in enumerate(row):
+            check.number(x, f"{path}[{i}][{j}]")
+
+
+def _read_model(check: _Checker, value: Any, path: str) -> dict:
+    """The identified turning model: outputs = coefficients @ features(inputs), features monomials by powers."""
+    check.fields(value, path, MODEL_FIELDS, ("reference", "r2", "method"))
+    inputs = _names(check, value["inputs"], f"{path}.inputs")
+    outputs = _names(check, value["outputs"], f"{path}.outputs")
+    features = _names(check, value["features"], f"{path}.features")
+    _matrix(check, value["powers"], f"{path}.powers", len(features), len(inputs), "one row per feature: the power of each input")
+    _matrix(check, value["coefficients"], f"{path}.coefficients", len(outputs), len(features), "one row per output: a coefficient per feature")
+    return check.json_value(value, path)
+
+
+def _read_per_cycle(check: _Checker, value: Any) -> dict:
+    out = default_per_cycle()
+    check.fields(value, "per_cycle", (), tuple(out))
+    if "policy" in value:
+        out["policy"] = check.choice(value["policy"], "per_cycle.policy", POLICIES)
+    for name, w in check.object(value.get("weights", {}), "per_cycle.weights").items():
+        if name not in PERTURBATIONS:
+            check.fail(f"per_cycle.weights.{name}", f"unknown perturbation {name!r}", _did_you_mean(name, PERTURBATIONS))
+        out["weights"][name] = check.number(w, f"per_cycle.weights.{name}")
+    if value.get("model") is not None:
+        out["model"] = _read_model(check, value["model"], "per_cycle.model")
+    if out["policy"] == "model" and out["model"] is None:
+        check.fail("per_cycle.policy", "the policy is 'model' but there is no model", "run `swimbench identify` on the stroke, or set the policy to 'calibration'")
+    return out
+
+
 def _read_v1(check: _Checker, d: dict) -> Stroke:
     check.fields(d, "", required=("format", "version", "name", "angles", "period_s", "basic"),
-                 optional=("description", "initial", "perturbations", "rules", "calibration", "metadata"))
+                 optional=("description", "initial", "perturbations", "rules", "calibration", "per_cycle", "metadata"))
     if d["angles"] != "degrees":
         check.fail("angles", f"expected 'degrees', got {_got(d['angles'])}",
                    'this version stores every angle in degrees; convert the values and write "degrees"')
@@ -431,6 +484,7 @@ def _read_v1(check: _Checker, d: dict) -> Stroke:
     calibration = d.get("calibration")
     if calibration is not None and not isinstance(calibration, dict):
         check.fail("calibration", f"expected an object or null, got {_got(calibration)}")
+    per_cycle = _read_per_cycle(check, d.get("per_cycle", {}))
     metadata = d.get("metadata", {})
     if not isinstance(metadata, dict):
         check.fail("metadata", f"expected an object, got {_got(metadata)}", 'write {} for no metadata')
@@ -443,6 +497,7 @@ def _read_v1(check: _Checker, d: dict) -> Stroke:
         perturbations=perturbations,
         rules=rules,
         calibration=check.json_value(calibration, "calibration"),
+        per_cycle=per_cycle,
         initial=initial,
         metadata=check.json_value(metadata, "metadata"),
     )
@@ -529,6 +584,7 @@ def stroke_to_dict(stroke: Stroke) -> dict:
         "perturbations": {p: _track_set_to_dict(t) for p, t in _ordered(stroke.perturbations, PERTURBATIONS)},
         "rules": {r: dict(_ordered(v, ("enabled", "strength"))) for r, v in _ordered(stroke.rules, RULES)},
         "calibration": copy.deepcopy(stroke.calibration),
+        **({"per_cycle": copy.deepcopy(stroke.per_cycle)} if stroke.per_cycle != default_per_cycle() else {}),
         "metadata": copy.deepcopy(stroke.metadata),
     }
 
@@ -662,6 +718,19 @@ def stroke_schema() -> dict:
             },
             "calibration": {"type": ["object", "null"], "default": None,
                             "description": "Per-cycle layer calibration; free-form in this version."},
+            "per_cycle": {
+                "type": "object",
+                "additionalProperties": False,
+                "description": "How the per-cycle layer chooses its weights. Left out when it is the default.",
+                "properties": {
+                    "policy": {"enum": list(POLICIES), "default": "calibration",
+                               "description": "calibration: invert the calibration table; model: invert the identified model; "
+                                              "fixed: the weights below every cycle (a tuned stroke)."},
+                    "weights": {"type": "object", "default": {}, "propertyNames": {"enum": list(PERTURBATIONS)},
+                                "additionalProperties": number, "description": "Per-cycle weights of the fixed policy."},
+                    "model": {"oneOf": [{"type": "null"}, {"$ref": "#/$defs/turningModel"}], "default": None},
+                },
+            },
             "metadata": {"type": "object", "default": {}, "description": "Free-form: author, notes, ..."},
         },
         "$defs": {
@@ -691,6 +760,24 @@ def stroke_schema() -> dict:
                     "value": {**number, "description": "Joint angle, degrees."},
                     "interp": {"enum": list(INTERPS),
                                "description": "Interpolation of the segment that starts at this key."},
+                },
+            },
+            "turningModel": {
+                "type": "object",
+                "description": "Identified per-cycle model (swimbench identify): outputs = coefficients @ f, "
+                               "f[k] = prod_j inputs[j] ** powers[k][j]. Inputs are the speed (m/s) and the six weights, "
+                               "outputs the change of heading, pitch and roll over a cycle (deg) and the speed after it.",
+                "required": list(MODEL_FIELDS),
+                "additionalProperties": False,
+                "properties": {
+                    "inputs": {"type": "array", "items": {"type": "string"}},
+                    "outputs": {"type": "array", "items": {"type": "string"}},
+                    "features": {"type": "array", "items": {"type": "string"}, "description": "Readable name of each monomial."},
+                    "powers": {"type": "array", "items": {"type": "array", "items": {"type": "integer", "minimum": 0}}},
+                    "coefficients": {"type": "array", "items": {"type": "array", "items": number}},
+                    "reference": {"type": "object", "description": "Unperturbed pitch_deg and roll_deg the policy steers back to."},
+                    "r2": {"type": "object", "description": "Held-out R^2 per output."},
+                    "method": {"type": "object"},
                 },
             },
             "rule": {

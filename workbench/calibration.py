@@ -12,16 +12,14 @@ positive for yaw_left and for yaw_right turning right).
 from __future__ import annotations
 
 import math
-import os
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
 
-from sim.metrics import orientation_deg
-from sim.simulation import Simulation
 from sim.steering import SEQUENCE_AXIS, Calibration
 from sim.stroke import PERTURBATIONS, Stroke
+
+from .runs import measure_cycles, run_batch
 
 WEIGHTS = (0.25, 0.5, 0.75, 1.0)
 SPEED_FRACTIONS = (0.0, 0.5, 1.0)
@@ -40,24 +38,8 @@ class Run:
 
 def _measure(stroke: Stroke, run: Run) -> dict:
     weights = {run.sequence: run.weight} if run.sequence else {}
-    sim = Simulation(stroke, fixed_weights=weights)
-    forward = sim.r0[0]  # the swimmer's forward axis in the pelvis frame
-    sim.data.qvel[0:3] = sim.data.xmat[sim.body.body_ids[0]].reshape(3, 3) @ forward * run.start_speed
-    record = sim.run(CYCLES * stroke.period_s)
-    if sim.divergence is not None:
-        raise RuntimeError(sim.divergence.message())
-    heading, pitch, roll = orientation_deg(record.root_mat, sim.r0)
-    starts = [int(np.searchsorted(record.time, c * stroke.period_s)) for c in range(SETTLE_CYCLES, CYCLES)]
-    starts = [min(i, len(record.time) - 1) for i in starts]
-    settled = record.time >= SETTLE_CYCLES * stroke.period_s
-    xy = record.qpos[settled, :2]
-    span = record.time[settled][-1] - record.time[settled][0]
-    return {
-        "heading": float(np.mean(np.diff(heading[starts]))),
-        "pitch": float(np.mean(pitch[settled])),
-        "roll": float(np.mean(roll[settled])),
-        "speed": float(np.linalg.norm(xy[-1] - xy[0]) / span),
-    }
+    m = measure_cycles(stroke, weights, CYCLES - SETTLE_CYCLES, SETTLE_CYCLES, run.start_speed)
+    return {"heading": m.change("heading"), "pitch": m.mean_pitch_deg, "roll": m.mean_roll_deg, "speed": m.speed_mps}
 
 
 def calibrate(stroke: Stroke, typical_speed: float | None = None, workers: int | None = None, progress=None) -> dict:
@@ -67,23 +49,11 @@ def calibrate(stroke: Stroke, typical_speed: float | None = None, workers: int |
     basic stroke when not given); the sweep starts the swimmer at 0, half and
     all of it.  Runs go on `workers` threads (default: every core).
     """
-    workers = workers or os.cpu_count() or 1
     if typical_speed is None:
         typical_speed = _measure(stroke, Run(None, 0.0, 0.0))["speed"]
     speeds = [f * typical_speed for f in SPEED_FRACTIONS]
     runs = [Run(None, 0.0, v) for v in speeds] + [Run(name, w, v) for name in PERTURBATIONS for v in speeds for w in WEIGHTS]
-    done = 0
-
-    def work(run: Run) -> dict:
-        nonlocal done
-        result = _measure(stroke, run)
-        done += 1
-        if progress is not None:
-            progress(done, len(runs))
-        return result
-
-    with ThreadPoolExecutor(max_workers=workers) as pool:
-        results = dict(zip(runs, pool.map(work, runs)))
+    results = dict(zip(runs, run_batch(lambda run: _measure(stroke, run), runs, workers, progress)))
     base = {v: results[Run(None, 0.0, v)] for v in speeds}
     turn = {}
     for name in PERTURBATIONS:

@@ -14,6 +14,10 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 from sim.errors import SwimbenchError
 
+# Kept here so `--help` needs no nlopt import; workbench.tuning checks they agree.
+TUNING_ALGORITHMS = ("sbplx", "cobyla", "bobyqa", "crs2", "esch", "isres")
+DEFAULT_TUNING_ALGORITHM = "sbplx"
+
 
 class _Parser(argparse.ArgumentParser):
     """Bad usage is one line on stderr, never a usage dump or a traceback."""
@@ -51,6 +55,16 @@ def _vector(text: str) -> tuple[float, float, float]:
     if len(parts) != 3:
         raise argparse.ArgumentTypeError(f"expected X,Y,Z (three numbers separated by commas), got {text!r}")
     return tuple(_number(p) for p in parts)  # type: ignore[return-value]
+
+
+def _count(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 4:
+        raise argparse.ArgumentTypeError(f"expected at least 4, got {text!r}")
+    return value
 
 
 def _number_list(text: str) -> list[float]:
@@ -153,6 +167,56 @@ def cmd_calibrate(args) -> dict:
             "turn_at_weight_1_deg": {name: [row[-1] for row in rows] for name, rows in table.items()}}  # fmt: skip
 
 
+def _new_path(out: str | None, source) -> "Path":
+    """Where a command that derives a stroke writes it: never silently over an existing file."""
+    from pathlib import Path
+
+    from sim.stroke import SUFFIX
+
+    if out is None:
+        raise SwimbenchError("give --out PATH for the tuned stroke (it is never written over the input)")
+    path = Path(out)
+    if path.exists() and path.resolve() == Path(source).resolve():
+        raise SwimbenchError(f"{out}: is the input stroke; choose another --out so the original stays as it was")
+    if path.exists():
+        raise SwimbenchError(f"{out}: already exists; choose a new --out path or remove the file first")
+    if not path.name.endswith(SUFFIX):
+        raise SwimbenchError(f"{out}: expected a name ending in {SUFFIX}")
+    return path
+
+
+def _tune_progress(done: int, total: int, best: float) -> None:
+    print(f"\rswimbench tune: {done}/{total} evaluations, best score {best:.3f}", end="", file=sys.stderr, flush=True)
+
+
+def cmd_tune(args) -> dict:
+    from sim.stroke import load_stroke, resolve_stroke, save_stroke
+    from workbench.goals import resolve_goals
+    from workbench.tuning import Tuner
+
+    source = resolve_stroke(args.stroke)
+    out = _new_path(args.out, source)
+    goals = resolve_goals(args.goal, args.goals)
+    stroke = load_stroke(source)
+    tuner = Tuner(args.algorithm, budget=args.budget, seed=args.seed, progress=None if args.quiet else _tune_progress).fit(stroke, goals)
+    if not args.quiet:
+        print(file=sys.stderr)
+    if tuner.interrupted_:
+        print(f"swimbench tune: interrupted; writing the best of {tuner.evaluations_} evaluations", file=sys.stderr)
+    save_stroke(tuner.tuned_stroke(), out)
+    return {
+        "stroke": str(out),
+        "achieved": tuner.achieved_,
+        "evaluations": tuner.evaluations_,
+        "wall_seconds": round(tuner.wall_seconds_, 3),
+        "best_params": tuner.best_params_,
+        "best_score": tuner.best_score_,
+        "algorithm": tuner.algorithm,
+        "interrupted": tuner.interrupted_,
+        "history": tuner.history_,
+    }
+
+
 def cmd_reproduce(args) -> dict:
     from workbench.experiments import EXPERIMENTS, reproduce
 
@@ -224,6 +288,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", metavar="PATH", help="write the calibrated stroke here (default: over the input file)")
     p.add_argument("--json", metavar="PATH", default="-")
     p.set_defaults(run=cmd_calibrate)
+
+    p = sub.add_parser("tune", help="tune weights and timing to meet turning, drift, speed and rate goals; writes a new stroke")
+    p.add_argument("stroke", metavar="STROKE")
+    p.add_argument("--goal", metavar="NAME=V[,NAME=V...]", help="e.g. yaw_left=30,pitch_drift=3,speed=0.9,rate=40 (see docs/tuning.md)")
+    p.add_argument("--goals", metavar="FILE", help="goals as a JSON object; --goal overrides it")
+    p.add_argument("--algorithm", default=DEFAULT_TUNING_ALGORITHM, choices=TUNING_ALGORITHMS)
+    p.add_argument("--budget", type=_count, default=150, metavar="N", help="most simulations to run (default 150)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", metavar="PATH", required=True, help="the tuned stroke, a new file")
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    p.add_argument("--json", metavar="PATH", default="-")
+    p.set_defaults(run=cmd_tune)
 
     p = sub.add_parser("reproduce", help="reproduce the paper's experiments as DIR/figN.png and figN.json")
     p.add_argument("figures", nargs="*", metavar="FIG", help="fig7 fig11 fig13 fig14 fig15 fig16 (default: all)")

@@ -1,0 +1,96 @@
+"""Short measured simulations, run as batches on threads, one per core.
+
+The closed loop holds no GIL (sim.simulation), so plain threads give each core
+a swimmer.  Calibration, tuning and identification all measure a stroke the
+same way: from a starting speed, some cycles to settle, then per-cycle
+heading, pitch and roll.
+"""
+
+from __future__ import annotations
+
+import os
+import threading
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+from typing import Callable, Iterable, TypeVar
+
+import numpy as np
+
+from sim.metrics import orientation_deg
+from sim.simulation import Simulation
+from sim.stroke import Stroke
+
+T = TypeVar("T")
+R = TypeVar("R")
+
+
+def run_batch(work: Callable[[T], R], items: Iterable[T], workers: int | None = None, progress: Callable[[int, int], None] | None = None,
+              cancel: threading.Event | None = None) -> list[R]:  # fmt: skip
+    """`work` over `items` on `workers` threads (default: every core), results in order.
+
+    On Ctrl-C, `cancel` is set before waiting for the running work, which
+    should watch it and return early.
+    """
+    items = list(items)
+    lock = threading.Lock()
+    done = 0
+
+    def one(item: T) -> R:
+        nonlocal done
+        result = work(item)
+        with lock:
+            done += 1
+            count = done
+        if progress is not None:
+            progress(count, len(items))
+        return result
+
+    with ThreadPoolExecutor(max_workers=workers or os.cpu_count() or 1) as pool:
+        try:
+            return list(pool.map(one, items))
+        except KeyboardInterrupt:
+            if cancel is not None:
+                cancel.set()
+            raise
+
+
+@dataclass(frozen=True)
+class CycleRun:
+    """What a run of whole cycles measured, settle cycles left out."""
+
+    heading_deg: np.ndarray  # at the start of each measured cycle and at the end: (cycles + 1,)
+    pitch_deg: np.ndarray
+    roll_deg: np.ndarray
+    mean_pitch_deg: float  # the attitude held over the measured cycles
+    mean_roll_deg: float
+    speed_mps: float  # mean horizontal speed over the measured cycles
+
+    def change(self, axis: str) -> float:
+        """Mean change per measured cycle of heading, pitch or roll (degrees)."""
+        return float(np.mean(np.diff(getattr(self, f"{axis}_deg"))))
+
+
+def start_moving(sim: Simulation, speed: float) -> None:
+    """Give the swimmer a forward speed along its own forward axis."""
+    forward = sim.r0[0]  # the swimmer's forward axis in the pelvis frame
+    sim.data.qvel[0:3] = sim.data.xmat[sim.body.body_ids[0]].reshape(3, 3) @ forward * speed
+
+
+def measure_cycles(stroke: Stroke, weights: dict[str, float], cycles: int, settle_cycles: int, start_speed: float = 0.0) -> CycleRun:
+    """Swim `settle_cycles + cycles` cycles of the basic stroke plus fixed weights; measure the last `cycles`."""
+    sim = Simulation(stroke, fixed_weights=weights, layers="basic")
+    start_moving(sim, start_speed)
+    total = settle_cycles + cycles
+    record = sim.run(total * stroke.period_s)
+    if sim.divergence is not None:
+        raise RuntimeError(sim.divergence.message())
+    heading, pitch, roll = orientation_deg(record.root_mat, sim.r0)
+    starts = [min(int(np.searchsorted(record.time, c * stroke.period_s - 1e-9)), len(record.time) - 1) for c in range(settle_cycles, total + 1)]
+    settled = record.time >= settle_cycles * stroke.period_s
+    xy = record.qpos[settled, :2]
+    span = record.time[settled][-1] - record.time[settled][0]
+    return CycleRun(
+        heading[starts], pitch[starts], roll[starts],
+        float(np.mean(pitch[settled])), float(np.mean(roll[settled])),
+        float(np.linalg.norm(xy[-1] - xy[0]) / span),
+    )  # fmt: skip
