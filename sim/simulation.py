@@ -176,6 +176,7 @@ class Simulation:
         self.steps = 0
         self.divergence: Divergence | None = None
         self.weights[:] = 0.0
+        self._cycle_angles: np.ndarray | None = None
         self.data.qpos[0:3] = (0.0, 0.0, -self.stroke.initial["depth_m"])
         self.data.qpos[3:7] = steering.quaternion_of(self.r0)
         self.pose_to_qpos(self.desired_pose(0.0), self.data.qpos)
@@ -209,7 +210,11 @@ class Simulation:
         ])  # fmt: skip
 
     def com_velocity(self) -> np.ndarray:
-        """Velocity of the whole body's centre of mass."""
+        """Velocity of the whole body's centre of mass (after kinematics, e.g. mj_forward).
+
+        MuJoCo fills subtree_linvel only on request: mj_subtreeVel does it.
+        """
+        mujoco.mj_subtreeVel(self.model, self.data)
         return self.data.subtree_linvel[self.body.body_ids[0]].copy()
 
     def _start_cycle(self) -> None:
@@ -236,7 +241,14 @@ class Simulation:
         if last_cycle is not None and len(last_cycle.time):
             _, pitches, rolls = orientation_deg(last_cycle.root_mat, self.r0)
             pitch, roll = float(np.mean(pitches)), float(np.mean(rolls))
-        self.weights[:] = self.policy.weights(self.data.xmat[root], com, speed, self.target.position(self.time), pitch, roll)
+        self.weights[:] = self.policy.weights(self.data.xmat[root], com, speed, self.target.position(self.time), pitch, roll, self.cycle_state())
+
+    def cycle_state(self) -> np.ndarray:
+        """The turning model's state (steering.MODEL_STATE) now; call once per cycle start."""
+        angles = np.array([a[0] for a in orientation_deg(self.data.xmat[self.body.body_ids[0]].reshape(1, 9), self.r0)])
+        last = (angles - self._cycle_angles + 180.0) % 360.0 - 180.0 if self._cycle_angles is not None else np.zeros(3)
+        self._cycle_angles = angles
+        return np.concatenate([angles[1:], last])
 
     def _kernel_args(self):
         d, g, pd, t, h = self.data, self.geometry, self.pd, self.tracks, self.hands

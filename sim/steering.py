@@ -75,8 +75,8 @@ class Calibration:
     def to_dict(self) -> dict:
         return {"speeds_mps": self.speeds_mps, "weights": self.weights, "turn_deg": self.turn_deg, "reference": self.reference}
 
-    def weight_for(self, name: str, wanted_deg: float, speed: float) -> float:
-        """The weight that turns `wanted_deg` (>= 0) per cycle at `speed`: the table inverted."""
+    def weight_for(self, name: str, wanted_deg: float, speed: float, state=None) -> float:
+        """The weight that turns `wanted_deg` (>= 0) per cycle at `speed`: the table inverted (`state` is unused)."""
         table = np.array(self.turn_deg[name])  # (speeds, weights)
         speeds = np.array(self.speeds_mps)
         order = np.argsort(speeds)
@@ -98,7 +98,10 @@ def invert_response(weights, turns, wanted_deg: float) -> float:
     return float(np.interp(min(wanted_deg, angles[-1]), angles, np.concatenate([[0.0], weights])))
 
 
-MODEL_INPUTS = ("speed_mps", *(f"w_{n}" for n in PERTURBATIONS))
+# The cycle's inputs: speed and weights, then the state the swimmer is in at
+# its start (attitude, and the last cycle's changes, which carry momentum).
+MODEL_STATE = ("pitch_deg", "roll_deg", "last_heading_change_deg", "last_pitch_change_deg", "last_roll_change_deg")
+MODEL_INPUTS = ("speed_mps", *(f"w_{n}" for n in PERTURBATIONS), *MODEL_STATE)
 MODEL_OUTPUTS = ("heading_change_deg", "pitch_change_deg", "roll_change_deg", "speed_next_mps")
 MODEL_WEIGHTS = tuple(np.linspace(0.0, 1.0, 21)[1:])  # where the model is inverted
 
@@ -108,7 +111,7 @@ class TurningModel:
     """The identified per-cycle model (workbench.identification), evaluated with numpy alone.
 
     Each output is ``coefficients @ f`` with ``f[k] = prod_j x[j] ** powers[k][j]``
-    and ``x`` = (speed, the six weights): a polynomial, stored as plain numbers.
+    and ``x`` = MODEL_INPUTS: a polynomial, stored as plain numbers.
     """
 
     powers: np.ndarray  # (features, inputs)
@@ -122,17 +125,22 @@ class TurningModel:
         return cls(np.array(d["powers"], dtype=float), np.array(d["coefficients"], dtype=float), dict(d.get("reference", {"pitch_deg": 0.0, "roll_deg": 0.0})))
 
     def predict(self, x: np.ndarray) -> np.ndarray:
-        """Outputs (N, 4) for inputs (N, 7)."""
+        """Outputs (N, 4) for inputs (N, 12)."""
         features = np.prod(np.asarray(x, dtype=float)[:, None, :] ** self.powers[None], axis=2)
         return features @ self.coefficients.T
 
-    def weight_for(self, name: str, wanted_deg: float, speed: float) -> float:
-        """The weight of one sequence whose predicted extra turn, over none, is `wanted_deg`."""
+    def weight_for(self, name: str, wanted_deg: float, speed: float, state=None) -> float:
+        """The weight of one sequence whose predicted extra turn, over none, is `wanted_deg`.
+
+        `state` is MODEL_STATE's values at the cycle start (zeros if not given).
+        """
         if wanted_deg <= 0.0:
             return 0.0
         axis, sign = SEQUENCE_AXIS[name]
         x = np.zeros((len(MODEL_WEIGHTS) + 1, len(MODEL_INPUTS)))
         x[:, 0] = speed
+        if state is not None:
+            x[:, 1 + len(PERTURBATIONS):] = state
         x[1:, 1 + PERTURBATIONS.index(name)] = MODEL_WEIGHTS
         out = self.predict(x)[:, ("heading", "pitch", "roll").index(axis)]
         return invert_response(MODEL_WEIGHTS, sign * (out[1:] - out[0]), wanted_deg)
@@ -146,8 +154,9 @@ class CyclePolicy:
     r0: np.ndarray
     gain: float = 1.0
 
-    def weights(self, root_mat: np.ndarray, com: np.ndarray, speed: float, target: np.ndarray, pitch_deg: float, roll_deg: float) -> np.ndarray:
-        """Weights for the coming cycle; pitch and roll are the swimmer's mean over the last one.
+    def weights(self, root_mat: np.ndarray, com: np.ndarray, speed: float, target: np.ndarray, pitch_deg: float, roll_deg: float, state=None) -> np.ndarray:
+        """Weights for the coming cycle; pitch and roll are the swimmer's mean over the last one,
+        `state` the model's MODEL_STATE at this cycle start.
 
         Heading is steered by the whole yaw error; pitch toward the target's
         elevation and roll back to the unperturbed stroke's, by half the error
@@ -166,7 +175,7 @@ class CyclePolicy:
         out = np.zeros(len(PERTURBATIONS))
         for i, name in enumerate(PERTURBATIONS):
             axis, sign = SEQUENCE_AXIS[name]
-            out[i] = self.calibration.weight_for(name, sign * wanted[axis], speed)
+            out[i] = self.calibration.weight_for(name, sign * wanted[axis], speed, state)
         return out
 
 

@@ -57,14 +57,22 @@ def _vector(text: str) -> tuple[float, float, float]:
     return tuple(_number(p) for p in parts)  # type: ignore[return-value]
 
 
-def _count(text: str) -> int:
+def _whole(text: str, least: int) -> int:
     try:
         value = int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-    if value < 4:
-        raise argparse.ArgumentTypeError(f"expected at least 4, got {text!r}")
+    if value < least:
+        raise argparse.ArgumentTypeError(f"expected at least {least}, got {text!r}")
     return value
+
+
+def _count(text: str) -> int:
+    return _whole(text, 4)
+
+
+def _cycles(text: str) -> int:
+    return _whole(text, 1)
 
 
 def _number_list(text: str) -> list[float]:
@@ -121,7 +129,7 @@ def cmd_simulate(args) -> dict:
     sim = Simulation(
         stroke, fluid=_fluid(args), torso_boost_l=args.torso_boost, target=parse_target(args.target),
         layers=args.layers, rules=parse_rules(args.rules),
-        fixed_weights=parse_weights(args.weights) if args.weights else None,
+        fixed_weights=parse_weights(args.weights) if args.weights else None, policy_name=args.policy,
     )  # fmt: skip
     start = time.perf_counter()
     record = sim.run(args.seconds)
@@ -217,6 +225,21 @@ def cmd_tune(args) -> dict:
     }
 
 
+def cmd_identify(args) -> dict:
+    from sim.stroke import load_stroke, resolve_stroke, save_stroke
+    from workbench.identification import equations, identify
+
+    source = resolve_stroke(args.stroke)
+    stroke = load_stroke(source)
+    model = identify(stroke, runs=args.runs, cycles=args.cycles, seed=args.seed, progress=_progress("identify"))
+    stroke.per_cycle["model"] = model
+    if args.use:
+        stroke.per_cycle["policy"] = "model"
+    out = args.out or source
+    save_stroke(stroke, out)
+    return {"stroke": str(out), "r2": model["r2"], "terms": equations(model), "samples": model["method"]["samples"], "policy": stroke.per_cycle["policy"]}
+
+
 def cmd_reproduce(args) -> dict:
     from workbench.experiments import EXPERIMENTS, reproduce
 
@@ -275,6 +298,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--layers", default="full", choices=("basic", "cycle", "full"), help="control layers in use (default full)")
     p.add_argument("--rules", default="palm,reach", metavar="palm,reach|palm|reach|none", help="continuous rules in use")
     p.add_argument("--weights", metavar="NAME=W[,NAME=W...]", help="fixed per-cycle weights every cycle, overriding the target policy")
+    p.add_argument("--policy", choices=("calibration", "model", "fixed"), help="how the per-cycle layer chooses weights (default: the stroke's)")
     p.set_defaults(run=cmd_simulate)
 
     p = sub.add_parser("drag", help="passive drag of the swimmer towed in a streamlined glide")
@@ -300,6 +324,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     p.add_argument("--json", metavar="PATH", default="-")
     p.set_defaults(run=cmd_tune)
+
+    p = sub.add_parser("identify", help="fit a per-cycle turning model (pysindy) and store it in the stroke file")
+    p.add_argument("stroke", metavar="STROKE")
+    p.add_argument("--out", metavar="PATH", help="write the stroke with its model here (default: over the input file)")
+    p.add_argument("--runs", type=_count, default=60, metavar="N", help="simulations, a quarter held out (default 60)")
+    p.add_argument("--cycles", type=_cycles, default=4, metavar="N", help="measured cycles per simulation (default 4)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--use", action="store_true", help="also make the model the stroke's per-cycle policy")
+    p.add_argument("--json", metavar="PATH", default="-")
+    p.set_defaults(run=cmd_identify)
 
     p = sub.add_parser("reproduce", help="reproduce the paper's experiments as DIR/figN.png and figN.json")
     p.add_argument("figures", nargs="*", metavar="FIG", help="fig7 fig11 fig13 fig14 fig15 fig16 (default: all)")

@@ -2,10 +2,16 @@
 
 Simulations of the stroke from several starting speeds, with new random
 weights at every cycle start, give samples of (speed at the cycle start, the
-six weights) -> (change of heading, pitch and roll over the cycle, speed at its
-end).  pysindy's sparse regression (STLSQ over a polynomial library) fits each
+six weights, and the state the cycle starts in: pitch, roll and the last
+cycle's changes) -> (change of heading, pitch and roll over the cycle, speed at
+its end).  pysindy's sparse regression (STLSQ over a polynomial library) fits each
 output as a few monomials of the inputs: a discrete, one-cycle-ahead model.
 Whole runs are held out to report R^2 per output on data the fit never saw.
+
+Runs are short (a few cycles each, many starting speeds): left to random
+pitch and roll weights the swimmer's attitude wanders, and the turn a weight
+gives changes with it; in use the per-cycle layer holds the attitude near
+the stroke's own, where short runs sample it.
 
 The model is stored as plain numbers (sim.steering.TurningModel) so the
 per-cycle layer evaluates and inverts it with numpy alone.
@@ -17,14 +23,13 @@ import mujoco
 import numpy as np
 import pysindy as ps
 
-from sim.metrics import orientation_deg
 from sim.simulation import Simulation
 from sim.steering import MODEL_INPUTS, MODEL_OUTPUTS, TurningModel
 from sim.stroke import PERTURBATIONS, Stroke
 
 from .runs import run_batch, start_moving
 
-DEGREE = 2
+DEGREE = 1  # measured: degree 2 fits the training runs better and the held-out ones worse
 THRESHOLD = 0.01  # STLSQ: smaller coefficients (on normalised features) are dropped
 ALPHA = 1e-3  # STLSQ's ridge term
 HOLD_OUT = 0.25  # fraction of runs kept for the R^2
@@ -42,32 +47,32 @@ def _random_weights(rng: np.random.Generator) -> np.ndarray:
     return w
 
 
-def _state(sim: Simulation) -> tuple[float, np.ndarray]:
-    """Speed as the per-cycle layer reads it, and heading, pitch, roll (degrees)."""
+def _speed(sim: Simulation) -> float:
+    """Speed as the per-cycle layer reads it (kinematics brought up to date first)."""
     mujoco.mj_forward(sim.model, sim.data)
-    speed = float(np.linalg.norm(sim.com_velocity()[:2]))
-    angles = orientation_deg(sim.data.xmat[sim.body.body_ids[0]].reshape(1, 9), sim.r0)
-    return speed, np.array([a[0] for a in angles])
+    return float(np.linalg.norm(sim.com_velocity()[:2]))
 
 
 def simulate_samples(stroke: Stroke, start_speed: float, cycles: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
-    """One run: inputs (cycles, 7) and outputs (cycles, 4), one row per measured cycle."""
+    """One run: inputs (cycles, 12) and outputs (cycles, 4), one row per measured cycle."""
     rng = np.random.default_rng(seed)
     sim = Simulation(stroke, fixed_weights={}, layers="basic")
     start_moving(sim, start_speed)
     steps = int(round(stroke.period_s / sim.timestep))
     x, y = [], []
-    speed, angles = _state(sim)
+    speed = _speed(sim)
+    state = sim.cycle_state()
     for cycle in range(SETTLE_CYCLES + cycles):
         w = _random_weights(rng)
         sim.fixed_weights = dict(zip(PERTURBATIONS, w))
         if not sim.advance(steps):
             raise RuntimeError(sim.divergence.message())
-        next_speed, next_angles = _state(sim)
+        next_speed = _speed(sim)
+        next_state = sim.cycle_state()
         if cycle >= SETTLE_CYCLES:
-            x.append([speed, *w])
-            y.append([*(next_angles - angles), next_speed])
-        speed, angles = next_speed, next_angles
+            x.append([speed, *w, *state])
+            y.append([*next_state[2:], next_speed])  # the changes over this cycle
+        speed, state = next_speed, next_state
     return np.array(x), np.array(y)
 
 
@@ -107,7 +112,7 @@ def equations(model: dict, digits: int = 4) -> dict[str, str]:
     return out
 
 
-def identify(stroke: Stroke, runs: int = 12, cycles: int = 8, seed: int = 0, typical_speed: float | None = None, workers: int | None = None, progress=None) -> dict:
+def identify(stroke: Stroke, runs: int = 60, cycles: int = 4, seed: int = 0, typical_speed: float | None = None, workers: int | None = None, progress=None) -> dict:
     """Simulate, fit on 1 - HOLD_OUT of the runs, report R^2 on the rest; the model with its R^2."""
     if typical_speed is None:
         typical_speed = (stroke.calibration or {}).get("speeds_mps", [0.0])[-1] or 0.5

@@ -56,7 +56,7 @@ def default_bounds(name: str, stroke: Stroke, goals: Goals) -> tuple[float, floa
     if kind == "weight":
         if what in SIGNED:
             return (-1.0, 1.0)
-        return (0.0, 3.0) if what in goals.turn_deg else (0.0, 1.0)
+        return (0.0, 4.0) if what in goals.turn_deg else (0.0, 1.0)
     if kind == "amplitude":
         return (0.5, 3.0)
     if kind == "phase":
