@@ -215,6 +215,28 @@ class SetPeriod(Command):
         stroke.period_s = self._before
 
 
+@dataclass
+class ReplaceStroke(Command):
+    """The whole stroke replaced by another (a tuning result): one edit, undone exactly."""
+
+    stroke: Stroke
+    text: str = "replace stroke"
+    _before: Stroke | None = field(default=None, init=False)
+
+    def apply(self, stroke: Stroke) -> None:
+        self._before = stroke.copy()
+        _assign(stroke, self.stroke.copy())
+
+    def revert(self, stroke: Stroke) -> None:
+        _assign(stroke, self._before.copy())
+
+
+def _assign(stroke: Stroke, other: Stroke) -> None:
+    """Make `stroke` equal to `other` in place: views hold the stroke object."""
+    for name in Stroke.__dataclass_fields__:
+        setattr(stroke, name, getattr(other, name))
+
+
 Observer = Callable[["Document"], None]
 
 

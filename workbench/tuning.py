@@ -41,6 +41,7 @@ GLOBAL_SHARE = 0.6  # of a global instance's budget; the polish has the rest
 DRIFT_PENALTY = 10.0  # per squared degree over a drift limit
 SPEED_PENALTY = 1.0  # per squared percent of speed short of the goal
 FAILED_SCORE = 1e4  # a candidate whose simulation diverged
+DRIFT_MARGIN = 0.25  # degrees: the tuner aims this far inside each drift limit
 STOP_SCORE = 1.0  # an instance stops when its score is below this: 1 deg off, limits met
 KEY_GROUPS = {
     "arms": ("shoulder", "elbow", "wrist"),
@@ -143,8 +144,8 @@ def measure(stroke: Stroke, params: dict[str, float], goals: Goals) -> Measured:
 
 
 def _violations(m: Measured, goals: Goals, base_speed: float) -> dict[str, float]:
-    """Each limit's excess (> 0 broken): drift in degrees per cycle, speed in percent."""
-    out = {axis: abs(m.change[axis]) - limit for axis, limit in goals.drift_limits().items()}
+    """Each limit's excess (> 0 broken, with DRIFT_MARGIN to spare): drift in degrees per cycle, speed in percent."""
+    out = {axis: abs(m.change[axis]) - (limit - DRIFT_MARGIN) for axis, limit in goals.drift_limits().items()}
     if goals.min_speed_fraction is not None:
         out["speed"] = 100.0 * (goals.min_speed_fraction - m.speed_mps / base_speed) if base_speed > 1e-6 else 0.0
     return out

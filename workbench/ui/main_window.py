@@ -23,6 +23,7 @@ from workbench.session import SPEEDS, Session
 
 from .panels import ControlPanel, EnvironmentPanel, PlotsPanel
 from .sim_view import SimulationView
+from .tuning_panel import TuningPanel
 from .timeline import TimelineEditor
 
 FRAME_MS = 25  # aim above 30 frames a second: frames take 15-20 ms to make
@@ -76,11 +77,14 @@ class MainWindow(QMainWindow):
         self.environment = EnvironmentPanel(self.session, restart=self.restart)
         self.control = ControlPanel(self.session)
         self.plots = PlotsPanel(self.session)
-        for title, widget, area in (("Environment", self.environment, Qt.RightDockWidgetArea), ("Control", self.control, Qt.RightDockWidgetArea), ("Plots", self.plots, Qt.LeftDockWidgetArea)):
-            dock = QDockWidget(title, self)
+        self.tuning = TuningPanel(self.document, self.undo_stack)
+        self.docks = {}
+        for title, widget, area in (("Environment", self.environment, Qt.RightDockWidgetArea), ("Control", self.control, Qt.RightDockWidgetArea), ("Plots", self.plots, Qt.LeftDockWidgetArea), ("Tuning", self.tuning, Qt.RightDockWidgetArea)):
+            dock = self.docks[title] = QDockWidget(title, self)
             dock.setObjectName(title)
             dock.setWidget(widget)
             self.addDockWidget(area, dock)
+        self.tabifyDockWidget(self.docks["Control"], self.docks["Tuning"])
 
         self._build_actions()
         self.document.subscribe(lambda _: self._update_title())
@@ -123,6 +127,7 @@ class MainWindow(QMainWindow):
         edit.addAction(undo)
         edit.addAction(redo)
         self._action(edit, "Key the swimmer's current pose", self.key_current_pose)
+        self._action(self.menuBar().addMenu("&Tools"), "&Tune...", lambda: (self.docks["Tuning"].show(), self.docks["Tuning"].raise_()))
 
         bar = QToolBar("Simulation", self)
         bar.setObjectName("simulation")
@@ -235,6 +240,7 @@ class MainWindow(QMainWindow):
         self.session.set_document(document)
         document.subscribe(lambda _: self._update_title())
         self.timeline.set_document(document)
+        self.tuning.set_document(document)
         self._update_title()
 
     def new_stroke(self) -> None:
@@ -291,6 +297,7 @@ class MainWindow(QMainWindow):
         if self.maybe_save():
             autosave_path().unlink(missing_ok=True)
             self.timer.stop()
+            self.tuning.shutdown()
             self.view.scene.close()
             event.accept()
         else:

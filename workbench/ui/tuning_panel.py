@@ -1,0 +1,189 @@
+"""The tuning panel: goals, algorithm and budget; a run off the GUI thread with a
+progress bar, cancel and a live convergence plot; the result applied as one undoable edit."""
+
+from __future__ import annotations
+
+import threading
+
+from matplotlib.backends.backend_qtagg import FigureCanvasQTAgg
+from matplotlib.figure import Figure
+from PyQt5.QtCore import QThread, QTimer, pyqtSignal
+from PyQt5.QtWidgets import QComboBox, QFormLayout, QHBoxLayout, QLabel, QLineEdit, QProgressBar, QPushButton, QSpinBox, QUndoStack, QVBoxLayout, QWidget
+
+from sim.errors import SwimbenchError
+from workbench.document import Document, ReplaceStroke
+from workbench.goals import resolve_goals
+from workbench.tuning import ALGORITHMS, DEFAULT_ALGORITHM, Tuner
+
+from .timeline import DocumentCommand
+
+DEFAULT_GOALS = "yaw_left=30,pitch_drift=3,roll_drift=3"
+REDRAW_MS = 250  # the plot redraws at most this often, however fast evaluations come
+
+
+class TuningWorker(QThread):
+    """Runs a Tuner on a copy of the stroke; progress and the result come back as signals."""
+
+    progressed = pyqtSignal(int, int, float)  # evaluations done, budget, best score so far
+    done = pyqtSignal(object)  # the fitted Tuner
+    failed = pyqtSignal(str)
+
+    def __init__(self, tuner_args: dict, stroke, goals, parent=None) -> None:
+        super().__init__(parent)
+        self.cancel_event = threading.Event()
+        self.tuner = Tuner(**tuner_args, progress=self.progressed.emit, cancel=self.cancel_event)
+        self.stroke, self.goals = stroke.copy(), goals
+
+    def run(self) -> None:
+        try:
+            self.done.emit(self.tuner.fit(self.stroke, self.goals))
+        except (SwimbenchError, RuntimeError, ValueError) as e:
+            self.failed.emit(str(e))
+
+    def cancel(self) -> None:
+        self.cancel_event.set()
+
+
+class TuningPanel(QWidget):
+    """Tunes the open stroke; Apply puts the best result into it as one undo step."""
+
+    def __init__(self, document: Document, undo_stack: QUndoStack, parent=None) -> None:
+        super().__init__(parent)
+        self.document, self.undo_stack = document, undo_stack
+        self.worker: TuningWorker | None = None
+        self.result: Tuner | None = None
+        self.scores: list[float] = []
+
+        self.goals = QLineEdit(DEFAULT_GOALS)
+        self.goals.setToolTip("NAME=VALUE,...: yaw_left=30 (deg/cycle), pitch_drift=3, roll_drift=3, speed=0.9, rate=40 or period=1.5")
+        self.algorithm = QComboBox()
+        self.algorithm.addItems(ALGORITHMS)
+        self.algorithm.setCurrentText(DEFAULT_ALGORITHM)
+        self.budget = QSpinBox()
+        self.budget.setRange(4, 2000)
+        self.budget.setValue(150)
+        self.seed = QSpinBox()
+        self.seed.setRange(0, 1_000_000)
+        form = QFormLayout()
+        form.addRow("goals", self.goals)
+        form.addRow("algorithm", self.algorithm)
+        form.addRow("budget", self.budget)
+        form.addRow("seed", self.seed)
+
+        self.run_button = QPushButton("Tune")
+        self.cancel_button = QPushButton("Cancel")
+        self.apply_button = QPushButton("Apply")
+        self.cancel_button.setEnabled(False)
+        self.apply_button.setEnabled(False)
+        self.run_button.clicked.connect(self.start)
+        self.cancel_button.clicked.connect(self.cancel)
+        self.apply_button.clicked.connect(self.apply)
+        buttons = QHBoxLayout()
+        for b in (self.run_button, self.cancel_button, self.apply_button):
+            buttons.addWidget(b)
+        self.progress = QProgressBar()
+        self.status = QLabel("")
+        self.status.setWordWrap(True)
+
+        self.figure = Figure(figsize=(3, 2), tight_layout=True)
+        self.canvas = FigureCanvasQTAgg(self.figure)
+        self.axes = self.figure.add_subplot(111)
+        self.redraw_timer = QTimer(self)
+        self.redraw_timer.setSingleShot(True)
+        self.redraw_timer.timeout.connect(self.redraw)
+
+        column = QVBoxLayout(self)
+        column.addLayout(form)
+        column.addLayout(buttons)
+        column.addWidget(self.progress)
+        column.addWidget(self.status)
+        column.addWidget(self.canvas, 1)
+        self.redraw()
+
+    def set_document(self, document: Document) -> None:
+        self.shutdown()
+        self.document = document
+        self.result = None
+        self.apply_button.setEnabled(False)
+
+    @property
+    def running(self) -> bool:
+        return self.worker is not None
+
+    def start(self) -> bool:
+        """Start tuning the open stroke; bad goals are reported and nothing starts."""
+        if self.running:
+            return False
+        try:
+            goals = resolve_goals(self.goals.text())
+        except SwimbenchError as e:
+            self.status.setText(str(e))
+            return False
+        self.scores = []
+        self.result = None
+        self.progress.setRange(0, self.budget.value())
+        self.progress.setValue(0)
+        args = {"algorithm": self.algorithm.currentText(), "budget": self.budget.value(), "seed": self.seed.value()}
+        self.worker = TuningWorker(args, self.document.stroke, goals, self)
+        self.worker.progressed.connect(self.on_progress)
+        self.worker.done.connect(self.on_done)
+        self.worker.failed.connect(self.on_failed)
+        self.worker.finished.connect(self._on_thread_finished)
+        self.run_button.setEnabled(False)
+        self.cancel_button.setEnabled(True)
+        self.apply_button.setEnabled(False)
+        self.status.setText("tuning...")
+        self.worker.start()
+        self.redraw()
+        return True
+
+    def cancel(self) -> None:
+        if self.worker is not None:
+            self.worker.cancel()
+            self.status.setText("cancelling: finishing the evaluations running now...")
+
+    def shutdown(self) -> None:
+        """Cancel a run and wait for it: a window may close only when its thread has ended."""
+        if self.worker is not None:
+            self.worker.cancel()
+            self.worker.wait()
+
+    def on_progress(self, done: int, total: int, best: float) -> None:
+        self.progress.setValue(done)
+        self.scores.append(best)
+        if not self.redraw_timer.isActive():
+            self.redraw_timer.start(REDRAW_MS)
+
+    def on_done(self, tuner: Tuner) -> None:
+        self.result = tuner
+        achieved = ", ".join(f"{name} {v['achieved']}" + (f" (want {v['wanted']})" if "wanted" in v else f" (limit {v['limit']})") for name, v in tuner.achieved_.items())
+        state = "cancelled; best so far" if tuner.interrupted_ else "done"
+        self.status.setText(f"{state}: {tuner.evaluations_} evaluations in {tuner.wall_seconds_:.1f} s, score {tuner.best_score_:.3g}. {achieved}")
+        self.scores = tuner.convergence()
+        self.apply_button.setEnabled(True)
+        self.redraw()
+
+    def on_failed(self, message: str) -> None:
+        self.status.setText(f"tuning failed: {message}")
+
+    def _on_thread_finished(self) -> None:
+        self.worker = None
+        self.run_button.setEnabled(True)
+        self.cancel_button.setEnabled(False)
+
+    def apply(self) -> None:
+        """The tuned stroke into the document as one undoable edit."""
+        if self.result is None:
+            return
+        goals = self.result.goals_.to_dict()
+        command = ReplaceStroke(self.result.tuned_stroke(), text="tune " + ",".join(f"{k}={v:g}" for k, v in goals.items()))
+        self.undo_stack.push(DocumentCommand(self.document, command))
+
+    def redraw(self) -> None:
+        ax = self.axes
+        ax.clear()
+        ax.set_xlabel("evaluation")
+        ax.set_ylabel("best score")
+        if self.scores:
+            ax.semilogy(range(1, len(self.scores) + 1), [max(s, 1e-4) for s in self.scores])
+        self.canvas.draw_idle()
