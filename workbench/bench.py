@@ -92,3 +92,23 @@ def _batch_throughput(stroke: str, seconds: float, nsim: int = 8) -> dict:
     cores = os.cpu_count() or 1
     one, all_cores = run(1), run(cores)
     return {"batch_simulations": nsim, "batch_threads": cores, "batch_realtime_factor": all_cores, "batch_speedup": all_cores / one}
+
+
+def tuning_throughput(stroke: str = "breaststroke", goal: str = "yaw_left=30", budget: int = 24) -> dict:
+    """Tuning evaluations per wall second, one optimiser per core against one in all."""
+    from workbench.goals import resolve_goals
+    from workbench.tuning import DEFAULT_ALGORITHM, MEASURED_CYCLES, SETTLE_CYCLES, Tuner
+
+    s = load_stroke(resolve_stroke(stroke))
+    goals = resolve_goals(goal)
+
+    def rate(workers: int) -> float:
+        tuner = Tuner(DEFAULT_ALGORITHM, budget=budget, seed=0, workers=workers).fit(s, goals)
+        return tuner.evaluations_ / tuner.wall_seconds_
+
+    cores = os.cpu_count() or 1
+    one, all_cores = rate(1), rate(cores)
+    return {
+        "tuning_stroke": stroke, "tuning_goal": goal, "tuning_cycles_per_evaluation": SETTLE_CYCLES + MEASURED_CYCLES,
+        "tuning_evaluations_per_s": all_cores, "tuning_evaluations_per_s_one_thread": one, "tuning_threads": cores, "tuning_speedup": all_cores / one,
+    }  # fmt: skip

@@ -16,7 +16,7 @@ from sim.errors import SwimbenchError
 
 # Kept here so `--help` needs no nlopt import; workbench.tuning checks they agree.
 TUNING_ALGORITHMS = ("sbplx", "cobyla", "bobyqa", "crs2", "esch", "isres")
-DEFAULT_TUNING_ALGORITHM = "sbplx"
+DEFAULT_TUNING_ALGORITHM = "crs2"
 
 
 class _Parser(argparse.ArgumentParser):
@@ -272,6 +272,10 @@ def cmd_bench(args) -> dict:
     from workbench.bench import bench
 
     result = bench(args.stroke, seconds=args.seconds)
+    if args.tuning:
+        from workbench.bench import tuning_throughput
+
+        result.update(tuning_throughput(args.stroke))
     if args.gui:
         from workbench.ui.app import benchmark
 
@@ -356,6 +360,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--stroke", default="breaststroke")
     p.add_argument("--seconds", type=_positive, default=4.0)
     p.add_argument("--gui", action="store_true", help="also time the workbench window: frames per second and real-time factor")
+    p.add_argument("--tuning", action="store_true", help="also measure tuning evaluations per second, on one thread and on every core")
     p.add_argument("--json", metavar="PATH", default="-")
     p.set_defaults(run=cmd_bench)
     return parser

@@ -81,7 +81,7 @@ def measure_cycles(stroke: Stroke, weights: dict[str, float], cycles: int, settl
     sim = Simulation(stroke, fixed_weights=weights, layers="basic")
     start_moving(sim, start_speed)
     total = settle_cycles + cycles
-    record = sim.run(total * stroke.period_s)
+    record = sim.run(total * stroke.period_s + sim.record_every * sim.timestep)  # a sample at (or just after) the last cycle's end
     if sim.divergence is not None:
         raise RuntimeError(sim.divergence.message())
     heading, pitch, roll = orientation_deg(record.root_mat, sim.r0)

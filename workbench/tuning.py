@@ -35,8 +35,10 @@ MEASURED_CYCLES = 3
 LOCAL = {"sbplx": nlopt.LN_SBPLX, "cobyla": nlopt.LN_COBYLA, "bobyqa": nlopt.LN_BOBYQA}
 GLOBAL = {"crs2": nlopt.GN_CRS2_LM, "esch": nlopt.GN_ESCH, "isres": nlopt.GN_ISRES}
 ALGORITHMS = (*LOCAL, *GLOBAL)
-DEFAULT_ALGORITHM = "sbplx"  # chosen by measurement: docs/tuning.md
+DEFAULT_ALGORITHM = "crs2"  # chosen by measurement: docs/tuning.md
 POLISH = "sbplx"  # the local polish after a global algorithm
+INITIAL_STEP = 0.1  # a local algorithm's first step, as a fraction of each range
+POPULATION_PER_DIM = 4  # a global algorithm's population: this many per dimension + 1
 GLOBAL_SHARE = 0.6  # of a global instance's budget; the polish has the rest
 DRIFT_PENALTY = 10.0  # per squared degree over a drift limit
 SPEED_PENALTY = 1.0  # per squared percent of speed short of the goal
@@ -57,14 +59,26 @@ def default_bounds(name: str, stroke: Stroke, goals: Goals) -> tuple[float, floa
     if kind == "weight":
         if what in SIGNED:
             return (-1.0, 1.0)
-        return (0.0, 4.0) if what in goals.turn_deg else (0.0, 1.0)
+        return (0.0, _turn_weight_limit(stroke, what, goals.turn_deg[what])) if what in goals.turn_deg else (0.0, 1.0)
     if kind == "amplitude":
         return (0.5, 3.0)
     if kind == "phase":
         return (-0.15, 0.15)
     if name == "period_s":
-        return (max(PERIOD_MIN_S, 0.75 * stroke.period_s), min(PERIOD_MAX_S, 1.5 * stroke.period_s))
+        return (max(PERIOD_MIN_S, 0.7 * stroke.period_s), min(PERIOD_MAX_S, 1.8 * stroke.period_s))
     raise ValueError(name)
+
+
+def _turn_weight_limit(stroke: Stroke, name: str, wanted_deg: float) -> float:
+    """Three times the weight a linear response through the calibration's weight-1 turn would need.
+
+    Big turns need weights well over 1 (the response saturates); small ones
+    search a narrow range.  Without a calibration: 4.
+    """
+    if not stroke.calibration:
+        return 4.0
+    at_one = stroke.calibration["turn_deg"][name][0][-1]  # from rest, weight 1
+    return float(np.clip(3.0 * wanted_deg / max(at_one, 1.0), 1.5, 8.0))
 
 
 def parameter_names(goals: Goals) -> list[str]:
@@ -182,10 +196,6 @@ def achieved(m: Measured, goals: Goals, base_speed: float, period_s: float) -> d
     return out
 
 
-class Cancelled(Exception):
-    """Raised inside an objective to stop nlopt when the user cancels."""
-
-
 @dataclass
 class _Instance:
     """One optimiser on one thread: its own start, seed, budget and history."""
@@ -196,6 +206,7 @@ class _Instance:
     budget: int
     history: list[dict] = field(default_factory=list)
     cache: dict[tuple, dict] = field(default_factory=dict)
+    opt: nlopt.opt | None = None  # the optimiser running now
 
 
 class Tuner:
@@ -274,8 +285,9 @@ class Tuner:
         key = tuple(np.round(x, 12))
         if key in inst.cache:
             return inst.cache[key]
-        if self.cancel.is_set():
-            raise Cancelled
+        if self.cancel.is_set():  # nlopt stops after this call; the value is never kept
+            inst.opt.force_stop()
+            return {"score": FAILED_SCORE, "measured": None}
         params = {n: float(v) for n, v in zip(self.names_, x)}
         try:
             m = measure(self._stroke, params, self.goals_)
@@ -300,7 +312,7 @@ class Tuner:
         opt.set_upper_bounds(self.upper_)
         opt.set_maxeval(budget)
         opt.set_xtol_rel(1e-4)
-        opt.set_initial_step(0.25 * (self.upper_ - self.lower_))
+        opt.set_initial_step(INITIAL_STEP * (self.upper_ - self.lower_))
         if name == "cobyla":  # the limits as constraints; the objective is the turn miss alone
             opt.set_min_objective(lambda x, grad: self._turn_miss(inst, x))
             limits = list(self.goals_.drift_limits()) + (["speed"] if self.goals_.min_speed_fraction is not None else [])
@@ -309,8 +321,8 @@ class Tuner:
         else:
             opt.set_min_objective(lambda x, grad: self._evaluate(inst, x)["score"])
         opt.set_stopval(STOP_SCORE)
-        if name == "isres":
-            opt.set_population(max(10, 2 * len(self.names_) + 2))
+        if name in GLOBAL:  # nlopt's default populations (10 (n + 1) for crs2) would eat the whole budget
+            opt.set_population(POPULATION_PER_DIM * (len(self.names_) + 1))
         return opt
 
     def _turn_miss(self, inst: _Instance, x: np.ndarray) -> float:
@@ -333,10 +345,10 @@ class Tuner:
             left = inst.budget - len(inst.history)
             if budget <= 0 or left <= 0:
                 break
-            opt = self._optimiser(name, inst, min(budget, left))
+            opt = inst.opt = self._optimiser(name, inst, min(budget, left))
             try:
                 opt.optimize(x)
-            except (Cancelled, nlopt.ForcedStop):
+            except nlopt.ForcedStop:
                 return
             except nlopt.RoundoffLimited:
                 pass
@@ -357,7 +369,7 @@ class Tuner:
             raise RuntimeError("tuning stopped before any evaluation")
         best = min(merged, key=lambda e: e["score"])  # the first of equals: fixed by the merge order
         self.best_params_ = {k: round(v, 6) for k, v in best["params"].items()}
-        self.best_score_ = float(best["score"])
+        self.best_score_ = round(float(best["score"]), 6)
         self.best_measured_ = best["measured"]
         period = apply_params(self._stroke, self.best_params_, self.goals_).period_s
         self.achieved_ = achieved(best["measured"], self.goals_, self.base_speed_, period) if best["measured"] else {}

@@ -1,0 +1,116 @@
+"""The tuning checks of docs/tuning.md, as a command:
+
+    python3 -m workbench.tuning_report --out docs/tuning
+
+Tunes yaw_left 15, 30 and 45 degrees per cycle on treading water and on
+breaststroke (default algorithm, budget 150), identifies breaststroke's
+turning model, and follows the figure eight with the calibration and with the
+model policy.  Writes results.json and convergence.png into --out and prints
+the tables as Markdown.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+
+from sim.metrics import tracking_error
+from sim.simulation import Simulation
+from sim.stroke import load_stroke, resolve_stroke
+from sim.targets import parse_target
+
+from .goals import resolve_goals
+from .identification import identify
+from .runs import run_batch
+from .tuning import DEFAULT_ALGORITHM, Tuner
+
+STROKES = ("treading_water", "breaststroke")
+YAW_GOALS = (15, 30, 45)
+BUDGET = 150
+FIGURE8 = "figure8:12,6,90"
+FIGURE8_SECONDS = 180.0
+FIGURE8_FROM_S = 90.0
+
+
+def tuning_runs(algorithm: str = DEFAULT_ALGORITHM, budget: int = BUDGET, seed: int = 0) -> list[dict]:
+    rows = []
+    for name in STROKES:
+        stroke = load_stroke(resolve_stroke(name))
+        for deg in YAW_GOALS:
+            tuner = Tuner(algorithm, budget=budget, seed=seed).fit(stroke, resolve_goals(f"yaw_left={deg}"))
+            a = tuner.achieved_
+            rows.append({
+                "stroke": name, "goal_deg": deg, "achieved_deg": a["yaw_left"]["achieved"],
+                "pitch_drift_deg": a["pitch_drift"]["achieved"], "roll_drift_deg": a["roll_drift"]["achieved"],
+                "met": abs(a["yaw_left"]["achieved"] - deg) <= 2.0 and a["pitch_drift"]["achieved"] <= 3.0 and a["roll_drift"]["achieved"] <= 3.0,
+                "evaluations": tuner.evaluations_, "wall_seconds": round(tuner.wall_seconds_, 1),
+                "best_params": tuner.best_params_, "convergence": tuner.convergence(),
+            })  # fmt: skip
+            print(f"{name} yaw_left={deg}: {rows[-1]['achieved_deg']} deg/cycle after {tuner.evaluations_} evaluations", flush=True)
+    return rows
+
+
+def figure8_comparison(stroke_name: str = "breaststroke", seed: int = 0) -> dict:
+    """Mean tracking error over FIGURE8_FROM_S..FIGURE8_SECONDS with each policy."""
+    stroke = load_stroke(resolve_stroke(stroke_name))
+    stroke.per_cycle["model"] = model = identify(stroke, seed=seed)
+
+    def follow(policy: str) -> float:
+        sim = Simulation(stroke, target=parse_target(FIGURE8), policy_name=policy)
+        record = sim.run(FIGURE8_SECONDS)
+        return float(np.mean(tracking_error(record)[record.time >= FIGURE8_FROM_S]))
+
+    errors = dict(zip(("calibration", "model"), run_batch(follow, ["calibration", "model"])))
+    return {"stroke": stroke_name, "target": FIGURE8, "r2": model["r2"], "tracking_error_m": {k: round(v, 3) for k, v in errors.items()}}
+
+
+def convergence_plot(rows: list[dict], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(7, 4), tight_layout=True)
+    ax = fig.add_subplot(111)
+    for row in rows:
+        ax.semilogy(range(1, len(row["convergence"]) + 1), np.maximum(row["convergence"], 1e-3), label=f"{row['stroke']} {row['goal_deg']} deg")
+    ax.set_xlabel("evaluation")
+    ax.set_ylabel("best score (deg², limits as penalties)")
+    ax.set_title(f"Tuning yaw_left goals, {DEFAULT_ALGORITHM}")
+    ax.legend(fontsize=8)
+    fig.savefig(path, dpi=100)
+
+
+def markdown(rows: list[dict], figure8: dict | None) -> str:
+    lines = ["| stroke | goal (deg/cycle) | achieved | pitch drift | roll drift | met | evaluations | wall (s) |", "|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        lines.append(f"| {r['stroke']} | {r['goal_deg']} | {r['achieved_deg']:.2f} | {r['pitch_drift_deg']:.2f} | {r['roll_drift_deg']:.2f} | {'yes' if r['met'] else 'no'} | {r['evaluations']} | {r['wall_seconds']} |")
+    if figure8:
+        e = figure8["tracking_error_m"]
+        lines += ["", f"Figure eight `{figure8['target']}` on {figure8['stroke']}, mean tracking error {FIGURE8_FROM_S:.0f}-{FIGURE8_SECONDS:.0f} s: "
+                  f"calibration {e['calibration']} m, model {e['model']} m; model held-out R^2 {figure8['r2']}"]  # fmt: skip
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python3 -m workbench.tuning_report", description=__doc__.splitlines()[0])
+    parser.add_argument("--out", required=True, metavar="DIR")
+    parser.add_argument("--skip-tuning", action="store_true")
+    parser.add_argument("--skip-figure8", action="store_true")
+    args = parser.parse_args(argv)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    rows = [] if args.skip_tuning else tuning_runs()
+    figure8 = None if args.skip_figure8 else figure8_comparison()
+    if rows:
+        convergence_plot(rows, out / "convergence.png")
+    (out / "results.json").write_text(json.dumps({"algorithm": DEFAULT_ALGORITHM, "budget": BUDGET, "tuning": rows, "figure8": figure8}, indent=2) + "\n")
+    print(markdown(rows, figure8))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
