@@ -1,6 +1,9 @@
 """Tuning to goals, the identified turning model and its policy, and the commands around them."""
 
 import json
+import signal
+import subprocess
+import sys
 
 import jsonschema
 import numpy as np
@@ -167,3 +170,21 @@ def test_measure_cycles_takes_the_unperturbed_drift_from_rest():
     plain = measure_cycles(stroke, {}, 2, 1)
     turning = measure_cycles(stroke, {"yaw_left": 1.0}, 2, 1)
     assert turning.change("heading") > plain.change("heading") + 10.0
+
+
+def test_ctrl_c_stops_tune_and_writes_the_best_so_far(tmp_path):
+    out, report = tmp_path / "t.stroke.json", tmp_path / "t.json"
+    args = [sys.executable, "-m", "workbench.cli", "tune", "breaststroke", "--goal", "yaw_left=30", "--budget", "400", "--out", str(out), "--json", str(report)]
+    # A shell's background jobs ignore SIGINT; the child gets Python's usual Ctrl-C handling back.
+    child = subprocess.Popen(args, stderr=subprocess.PIPE, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    seen = b""
+    while b"evaluations" not in seen:
+        chunk = child.stderr.read1(256)
+        assert chunk, seen  # it ended before its first evaluation
+        seen += chunk
+    child.send_signal(signal.SIGINT)
+    seen += child.communicate(timeout=120)[1]
+    assert child.returncode == 0 and b"interrupted" in seen
+    result = json.loads(report.read_text())
+    assert result["interrupted"] and 1 <= result["evaluations"] < 400
+    assert load_stroke(out).metadata["tuning"]["interrupted"] is True

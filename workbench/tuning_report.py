@@ -6,7 +6,8 @@ Tunes yaw_left 15, 30 and 45 degrees per cycle on treading water and on
 breaststroke (default algorithm, budget 150), identifies breaststroke's
 turning model, and follows the figure eight with the calibration and with the
 model policy.  Writes results.json and convergence.png into --out and prints
-the tables as Markdown.
+the tables as Markdown.  `--compare-algorithms` runs every algorithm on
+yaw_left=30 instead: the measurement behind the default.
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ from sim.targets import parse_target
 from .goals import resolve_goals
 from .identification import identify
 from .runs import run_batch
-from .tuning import DEFAULT_ALGORITHM, Tuner
+from .tuning import ALGORITHMS, DEFAULT_ALGORITHM, Tuner
 
 STROKES = ("treading_water", "breaststroke")
 YAW_GOALS = (15, 30, 45)
@@ -50,6 +51,21 @@ def tuning_runs(algorithm: str = DEFAULT_ALGORITHM, budget: int = BUDGET, seed: 
                 "best_params": tuner.best_params_, "convergence": tuner.convergence(),
             })  # fmt: skip
             print(f"{name} yaw_left={deg}: {rows[-1]['achieved_deg']} deg/cycle after {tuner.evaluations_} evaluations", flush=True)
+    return rows
+
+
+def algorithm_comparison(goal_deg: float = 30, budget: int = BUDGET, seed: int = 0) -> list[dict]:
+    """Every algorithm on the same goal on each stroke: how the default was chosen."""
+    rows = []
+    for name in STROKES:
+        stroke = load_stroke(resolve_stroke(name))
+        for algorithm in ALGORITHMS:
+            tuner = Tuner(algorithm, budget=budget, seed=seed).fit(stroke, resolve_goals(f"yaw_left={goal_deg}"))
+            a = tuner.achieved_
+            rows.append({"stroke": name, "algorithm": algorithm, "achieved_deg": a["yaw_left"]["achieved"], "score": tuner.best_score_,
+                         "pitch_drift_deg": a["pitch_drift"]["achieved"], "roll_drift_deg": a["roll_drift"]["achieved"],
+                         "evaluations": tuner.evaluations_, "wall_seconds": round(tuner.wall_seconds_, 1)})  # fmt: skip
+            print(f"{name} {algorithm}: {rows[-1]['achieved_deg']} deg/cycle, score {tuner.best_score_:.3g}, {tuner.evaluations_} evaluations", flush=True)
     return rows
 
 
@@ -100,9 +116,17 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", required=True, metavar="DIR")
     parser.add_argument("--skip-tuning", action="store_true")
     parser.add_argument("--skip-figure8", action="store_true")
+    parser.add_argument("--compare-algorithms", action="store_true", help="only run every algorithm on yaw_left=30 (algorithms.json)")
     args = parser.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    if args.compare_algorithms:
+        rows = algorithm_comparison()
+        (out / "algorithms.json").write_text(json.dumps(rows, indent=2) + "\n")
+        print("| stroke | algorithm | achieved (goal 30) | score | pitch drift | roll drift | evaluations | wall (s) |\n|---|---|---|---|---|---|---|---|")
+        for r in rows:
+            print(f"| {r['stroke']} | {r['algorithm']} | {r['achieved_deg']:.2f} | {r['score']:.3g} | {r['pitch_drift_deg']:.2f} | {r['roll_drift_deg']:.2f} | {r['evaluations']} | {r['wall_seconds']} |")
+        return 0
     rows = [] if args.skip_tuning else tuning_runs()
     figure8 = None if args.skip_figure8 else figure8_comparison()
     if rows:
