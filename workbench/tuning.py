@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 import nlopt
 import numpy as np
 
+from sim.errors import SwimbenchError
 from sim.steering import SEQUENCE_AXIS, Calibration
 from sim.stroke import PERIOD_MAX_S, PERIOD_MIN_S, PERTURBATIONS, Stroke, wrap_phase
 
@@ -65,12 +66,12 @@ def default_bounds(name: str, stroke: Stroke, goals: Goals) -> tuple[float, floa
     if kind == "phase":
         return (-0.15, 0.15)
     if name == "period_s":
-        return (max(PERIOD_MIN_S, 0.7 * stroke.period_s), min(PERIOD_MAX_S, 1.8 * stroke.period_s))
+        return (max(PERIOD_MIN_S, 0.7 * stroke.period_s), min(PERIOD_MAX_S, 2.5 * stroke.period_s))
     raise ValueError(name)
 
 
 def _turn_weight_limit(stroke: Stroke, name: str, wanted_deg: float) -> float:
-    """Three times the weight a linear response through the calibration's weight-1 turn would need.
+    """Four times the weight a linear response through the calibration's weight-1 turn would need.
 
     Big turns need weights well over 1 (the response saturates); small ones
     search a narrow range.  Without a calibration: 4.
@@ -78,7 +79,7 @@ def _turn_weight_limit(stroke: Stroke, name: str, wanted_deg: float) -> float:
     if not stroke.calibration:
         return 4.0
     at_one = stroke.calibration["turn_deg"][name][0][-1]  # from rest, weight 1
-    return float(np.clip(3.0 * wanted_deg / max(at_one, 1.0), 1.5, 8.0))
+    return float(np.clip(4.0 * wanted_deg / max(at_one, 1.0), 1.5, 12.0))
 
 
 def parameter_names(goals: Goals) -> list[str]:
@@ -216,7 +217,9 @@ class Tuner:
     by a local polish (sbplx) from its best point.  bounds: parameter name ->
     (low, high), which also chooses the parameters (default
     `parameter_names(goals)` with `default_bounds`).  workers: optimisers run
-    side by side (default: every core).
+    side by side (default: every core).  progress(done, budget, best score)
+    is called from the worker threads; setting `cancel` (an Event) stops the
+    run after the evaluations in progress.
     """
 
     def __init__(self, algorithm: str = DEFAULT_ALGORITHM, bounds: dict[str, tuple[float, float]] | None = None,
@@ -253,13 +256,11 @@ class Tuner:
         rng = np.random.default_rng(self.seed)
         starts = [self._guess(stroke, goals)] + [rng.uniform(self.lower_, self.upper_) for _ in range(n - 1)]
         instances = [_Instance(i, starts[i], self.seed + i, self.budget // n + (i < self.budget % n)) for i in range(n)]
-        self.interrupted_ = False
         try:
             run_batch(self._optimise, instances, n, cancel=self.cancel)
         except KeyboardInterrupt:
-            self.cancel.set()
-            self.interrupted_ = True
-        self.interrupted_ = self.interrupted_ or self.cancel.is_set()
+            pass  # run_batch has set `cancel` and waited for the instances
+        self.interrupted_ = self.cancel.is_set()
         self._finish(instances, time.perf_counter() - start_time)
         return self
 
@@ -366,7 +367,7 @@ class Tuner:
         self.evaluations_ = len(merged)
         self.wall_seconds_ = wall
         if not merged:
-            raise RuntimeError("tuning stopped before any evaluation")
+            raise SwimbenchError("tuning was stopped before its first evaluation finished; nothing to write")
         best = min(merged, key=lambda e: e["score"])  # the first of equals: fixed by the merge order
         self.best_params_ = {k: round(v, 6) for k, v in best["params"].items()}
         self.best_score_ = round(float(best["score"]), 6)
