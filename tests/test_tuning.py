@@ -64,7 +64,7 @@ def test_bad_goals_say_what_is_expected(text, words):
 
 # ------------------------------------------------------------------ tuner
 def test_a_small_tuning_meets_its_goal_and_the_tuned_stroke_turns_so():
-    goals = resolve_goals("yaw_left=15")
+    goals = resolve_goals("yaw_left=15,period=1.5")  # the stroke rate held: three parameters, a small budget
     tuner = tuning.Tuner(budget=16, seed=0).fit(breaststroke(), goals)  # the default algorithm
     assert tuner is not None and tuner.evaluations_ <= 16
     achieved = tuner.achieved_["yaw_left"]["achieved"]
@@ -75,7 +75,8 @@ def test_a_small_tuning_meets_its_goal_and_the_tuned_stroke_turns_so():
     # The stroke it writes turns that much by itself, as the user will run it.
     tuned = tuner.tuned_stroke()
     assert tuned.per_cycle["policy"] == "fixed" and tuned.per_cycle["weights"]["yaw_left"] > 0
-    assert tuned.metadata["tuning"]["goals"] == {"yaw_left": 15.0}
+    assert tuned.metadata["tuning"]["goals"] == {"yaw_left": 15.0, "period": 1.5}
+    assert tuned.period_s == 1.5 and "period_s" not in tuner.best_params_
     sim = Simulation(stroke_from_dict(stroke_to_dict(tuned)))
     sim.run((tuning.SETTLE_CYCLES + tuning.MEASURED_CYCLES) * tuned.period_s + 0.02)
     heading = sim.metrics()["heading_deg"]
