@@ -85,6 +85,7 @@ class MainWindow(QMainWindow):
             dock.setWidget(widget)
             self.addDockWidget(area, dock)
         self.tabifyDockWidget(self.docks["Control"], self.docks["Tuning"])
+        self.docks["Control"].raise_()
 
         self._build_actions()
         self.document.subscribe(lambda _: self._update_title())
