@@ -37,7 +37,12 @@ MAX_PALM_TURN_RAD = math.radians(60.0)
 ATTITUDE_GAIN = 0.5
 CLOSE_IN_S = 3.0  # the continuous layer wants to close the gap to the target in this time
 CLOSING_SPEED_SCALE = 0.2  # m/s of missing closing speed that makes the rules act fully
+ELEVATION_RANGE_M = 2.0  # a target nearer than this is aimed at as if this far: close by, its elevation angle is all noise
+FOLLOW_GAP_M = 1.0  # the per-cycle layer's tempo keeps the pelvis this far behind the target (the head is 0.6 m ahead of it)
+SPEED_TEMPO_EXPONENT = 1.5  # cruising speed ~ tempo ** 1.5 (breaststroke, 0.5 <= tempo <= 1)
 MIN_HAND_SPEED = 0.1  # m/s: slower than this a hand's flow direction means little
+TRAVEL_FACING_COS = math.cos(math.radians(45.0))  # the travel lean starts once the target is within 45 deg of ahead
+TRAVEL_FADE_M = 1.0  # the travel lean fades out within this horizontal distance of the target
 
 
 def initial_rotation(pitch_deg: float) -> np.ndarray:
@@ -117,12 +122,14 @@ class TurningModel:
     powers: np.ndarray  # (features, inputs)
     coefficients: np.ndarray  # (outputs, features)
     reference: dict[str, float]
+    speeds_mps: list[float]  # the speeds it was fitted over; the fastest is the cruise the tempo needs
 
     @classmethod
     def from_dict(cls, d: dict) -> "TurningModel":
         if tuple(d["inputs"]) != MODEL_INPUTS or tuple(d["outputs"]) != MODEL_OUTPUTS:
             raise SwimbenchError(f"turning model: expected inputs {', '.join(MODEL_INPUTS)} and outputs {', '.join(MODEL_OUTPUTS)}; re-run `swimbench identify`")
-        return cls(np.array(d["powers"], dtype=float), np.array(d["coefficients"], dtype=float), dict(d.get("reference", {"pitch_deg": 0.0, "roll_deg": 0.0})))
+        return cls(np.array(d["powers"], dtype=float), np.array(d["coefficients"], dtype=float),
+                   dict(d.get("reference", {"pitch_deg": 0.0, "roll_deg": 0.0})), list(d.get("speeds_mps", [0.5])))  # fmt: skip
 
     def predict(self, x: np.ndarray) -> np.ndarray:
         """Outputs (N, 4) for inputs (N, 12)."""
@@ -153,6 +160,7 @@ class CyclePolicy:
     calibration: Calibration | TurningModel
     r0: np.ndarray
     gain: float = 1.0
+    travel_pitch_deg: float = 0.0  # the stroke file's steering.travel_pitch_deg
 
     def weights(self, root_mat: np.ndarray, com: np.ndarray, speed: float, target: np.ndarray, pitch_deg: float, roll_deg: float, state=None) -> np.ndarray:
         """Weights for the coming cycle; pitch and roll are the swimmer's mean over the last one,
@@ -160,16 +168,22 @@ class CyclePolicy:
 
         Heading is steered by the whole yaw error; pitch toward the target's
         elevation and roll back to the unperturbed stroke's, by half the error
-        a cycle, since buoyancy already pulls them back.
+        a cycle, since buoyancy already pulls them back.  An upright stroke
+        travels by leaning: travel_pitch_deg is added to the wanted pitch once
+        it faces the target (growing from none at 45 deg off ahead to all of
+        it dead ahead) and fades out within TRAVEL_FADE_M of it, so it turns
+        before it leans.
         """
         s = root_mat.reshape(3, 3) @ self.r0.T
         local = s.T @ (target - com)
         yaw_error = math.degrees(math.atan2(local[1], local[0]))
-        elevation = math.degrees(math.atan2(target[2] - com[2], math.hypot(*(target[:2] - com[:2]))))
+        elevation = math.degrees(math.atan2(target[2] - com[2], max(math.hypot(*(target[:2] - com[:2])), ELEVATION_RANGE_M)))
         reference = self.calibration.reference
+        facing = (math.cos(math.radians(yaw_error)) - TRAVEL_FACING_COS) / (1.0 - TRAVEL_FACING_COS)
+        ahead = max(0.0, facing) * min(1.0, math.hypot(*(target[:2] - com[:2])) / TRAVEL_FADE_M)
         wanted = {
             "heading": self.gain * yaw_error,
-            "pitch": ATTITUDE_GAIN * (elevation + reference["pitch_deg"] - pitch_deg),
+            "pitch": ATTITUDE_GAIN * (elevation + reference["pitch_deg"] - pitch_deg) + self.travel_pitch_deg * ahead,
             "roll": ATTITUDE_GAIN * (reference["roll_deg"] - roll_deg),
         }
         out = np.zeros(len(PERTURBATIONS))
@@ -177,6 +191,21 @@ class CyclePolicy:
             axis, sign = SEQUENCE_AXIS[name]
             out[i] = self.calibration.weight_for(name, sign * wanted[axis], speed, state)
         return out
+
+    def tempo(self, com: np.ndarray, target: np.ndarray, target_vel: np.ndarray, tempo_min: float) -> float:
+        """The stroke's rate for the coming cycle, as a fraction of its own (tempo_min..1).
+
+        A stroke faster than its target overshoots it and must loop back; swimmers
+        slow their stroke rate instead.  The wanted speed is the target's plus the
+        gap beyond FOLLOW_GAP_M closed in CLOSE_IN_S, and speed goes with tempo
+        to the power SPEED_TEMPO_EXPONENT (measured on the breaststroke).
+        """
+        if tempo_min >= 1.0:
+            return 1.0
+        cruise = max(self.calibration.speeds_mps)
+        gap = math.hypot(*(target[:2] - com[:2]))
+        wanted = math.hypot(*target_vel[:2]) + (gap - FOLLOW_GAP_M) / CLOSE_IN_S
+        return float(np.clip((max(wanted, 0.0) / cruise) ** (1.0 / SPEED_TEMPO_EXPONENT), tempo_min, 1.0))
 
 
 def parse_weights(text: str) -> dict[str, float]:

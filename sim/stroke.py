@@ -197,6 +197,12 @@ def default_per_cycle() -> dict[str, Any]:
     return {"policy": "calibration", "weights": {}, "model": None}
 
 
+def default_steering() -> dict[str, float]:
+    """The per-cycle layer's settings: never slower than the stroke's own rate, and no lean toward
+    the target (a prone stroke travels where it heads)."""
+    return {"tempo_min": 1.0, "travel_pitch_deg": 0.0}
+
+
 def default_initial() -> dict[str, float]:
     """Start prone (pitch 0; 90 is upright, head up) with the pelvis 0.1 m under the surface."""
     return {"pitch_deg": 0.0, "depth_m": 0.1}
@@ -217,6 +223,7 @@ class Stroke:
     calibration: dict[str, Any] | None = None
     per_cycle: dict[str, Any] = field(default_factory=default_per_cycle)
     initial: dict[str, float] = field(default_factory=default_initial)
+    steering: dict[str, float] = field(default_factory=default_steering)
     metadata: dict[str, Any] = field(default_factory=dict)
 
     def copy(self) -> Stroke:
@@ -421,7 +428,7 @@ def _matrix(check: _Checker, value: Any, path: str, rows: int, cols: int, what: 
 
 def _read_model(check: _Checker, value: Any, path: str) -> dict:
     """The identified turning model: outputs = coefficients @ features(inputs), features monomials by powers."""
-    check.fields(value, path, MODEL_FIELDS, ("reference", "r2", "method"))
+    check.fields(value, path, MODEL_FIELDS, ("reference", "speeds_mps", "r2", "method"))
     inputs = _names(check, value["inputs"], f"{path}.inputs")
     outputs = _names(check, value["outputs"], f"{path}.outputs")
     features = _names(check, value["features"], f"{path}.features")
@@ -448,7 +455,7 @@ def _read_per_cycle(check: _Checker, value: Any) -> dict:
 
 def _read_v1(check: _Checker, d: dict) -> Stroke:
     check.fields(d, "", required=("format", "version", "name", "angles", "period_s", "basic"),
-                 optional=("description", "initial", "perturbations", "rules", "calibration", "per_cycle", "metadata"))
+                 optional=("description", "initial", "perturbations", "rules", "steering", "calibration", "per_cycle", "metadata"))
     if d["angles"] != "degrees":
         check.fail("angles", f"expected 'degrees', got {_got(d['angles'])}",
                    'this version stores every angle in degrees; convert the values and write "degrees"')
@@ -463,6 +470,10 @@ def _read_v1(check: _Checker, d: dict) -> Stroke:
     initial = default_initial()
     for item, value in check.fields(d.get("initial", {}), "initial", (), tuple(initial)).items():
         initial[item] = check.number(value, f"initial.{item}")
+
+    steering = default_steering()
+    for item, value in check.fields(d.get("steering", {}), "steering", (), tuple(steering)).items():
+        steering[item] = check.number(value, f"steering.{item}")
 
     perturbations = {p: TrackSet() for p in PERTURBATIONS}
     for p, value in check.fields(d.get("perturbations", {}), "perturbations", (), PERTURBATIONS).items():
@@ -480,6 +491,13 @@ def _read_v1(check: _Checker, d: dict) -> Stroke:
                 check.fail(f"{at}.strength", f"expected a strength >= 0, got {_got(value['strength'])}",
                            "0 removes the rule's effect, 1 is the default")
             rules[rule]["strength"] = strength
+
+    steering = default_steering()
+    for item, value in check.fields(d.get("steering", {}), "steering", (), tuple(steering)).items():
+        steering[item] = check.number(value, f"steering.{item}")
+    if not 0.2 <= steering["tempo_min"] <= 1.0:
+        check.fail("steering.tempo_min", f"expected a fraction in [0.2, 1], got {_got(steering['tempo_min'])}",
+                   "the slowest stroke rate the per-cycle layer may choose, as a fraction of the stroke's own; 1 never slows")
 
     calibration = d.get("calibration")
     if calibration is not None and not isinstance(calibration, dict):
@@ -499,6 +517,7 @@ def _read_v1(check: _Checker, d: dict) -> Stroke:
         calibration=check.json_value(calibration, "calibration"),
         per_cycle=per_cycle,
         initial=initial,
+        steering=steering,
         metadata=check.json_value(metadata, "metadata"),
     )
 
@@ -583,6 +602,7 @@ def stroke_to_dict(stroke: Stroke) -> dict:
         "basic": _track_set_to_dict(stroke.basic),
         "perturbations": {p: _track_set_to_dict(t) for p, t in _ordered(stroke.perturbations, PERTURBATIONS)},
         "rules": {r: dict(_ordered(v, ("enabled", "strength"))) for r, v in _ordered(stroke.rules, RULES)},
+        "steering": dict(stroke.steering),
         "calibration": copy.deepcopy(stroke.calibration),
         **({"per_cycle": copy.deepcopy(stroke.per_cycle)} if stroke.per_cycle != default_per_cycle() else {}),
         "metadata": copy.deepcopy(stroke.metadata),
@@ -716,6 +736,20 @@ def stroke_schema() -> dict:
                 "additionalProperties": False,
                 "properties": {r: {"$ref": "#/$defs/rule"} for r in RULES},
             },
+            "steering": {
+                "type": "object",
+                "additionalProperties": False,
+                "description": "Settings of the per-cycle layer.",
+                "properties": {
+                    "tempo_min": {**number, "minimum": 0.2, "maximum": 1.0, "default": 1.0,
+                                  "description": "Slowest stroke rate the per-cycle layer may choose to keep pace "
+                                                 "with a slower target, as a fraction of the stroke's own; 1 never slows."},
+                    "travel_pitch_deg": {**number, "default": 0.0,
+                                         "description": "Pitch change, degrees, the per-cycle layer asks for while the target "
+                                                        "is ahead (negative leans forward): how an upright stroke travels. "
+                                                        "0 for prone strokes."},
+                },
+            },
             "calibration": {"type": ["object", "null"], "default": None,
                             "description": "Per-cycle layer calibration; free-form in this version."},
             "per_cycle": {
@@ -776,6 +810,7 @@ def stroke_schema() -> dict:
                     "powers": {"type": "array", "items": {"type": "array", "items": {"type": "integer", "minimum": 0}}},
                     "coefficients": {"type": "array", "items": {"type": "array", "items": number}},
                     "reference": {"type": "object", "description": "Unperturbed pitch_deg and roll_deg the policy steers back to."},
+                    "speeds_mps": {"type": "array", "items": number, "description": "Speeds it was fitted over; the fastest is the cruising speed the tempo is set from."},
                     "r2": {"type": "object", "description": "Held-out R^2 per output."},
                     "method": {"type": "object"},
                 },

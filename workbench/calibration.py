@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sim.errors import Cancelled
 from sim.steering import SEQUENCE_AXIS, Calibration
 from sim.stroke import PERTURBATIONS, Stroke
 
@@ -42,18 +43,26 @@ def _measure(stroke: Stroke, run: Run) -> dict:
     return {"heading": m.change("heading"), "pitch": m.mean_pitch_deg, "roll": m.mean_roll_deg, "speed": m.speed_mps}
 
 
-def calibrate(stroke: Stroke, typical_speed: float | None = None, workers: int | None = None, progress=None) -> dict:
+def calibrate(stroke: Stroke, typical_speed: float | None = None, workers: int | None = None, progress=None, cancelled=None) -> dict:
     """Run the sweep and return the stroke's calibration (a JSON-ready dict).
 
     `typical_speed` is the stroke's cruising speed (measured from a run of the
     basic stroke when not given); the sweep starts the swimmer at 0, half and
-    all of it.  Runs go on `workers` threads (default: every core).
+    all of it.  Runs go on `workers` threads (default: every core).  When
+    `cancelled()` turns true, the runs not yet started are dropped and
+    Cancelled is raised.
     """
     if typical_speed is None:
         typical_speed = _measure(stroke, Run(None, 0.0, 0.0))["speed"]
     speeds = [f * typical_speed for f in SPEED_FRACTIONS]
     runs = [Run(None, 0.0, v) for v in speeds] + [Run(name, w, v) for name in PERTURBATIONS for v in speeds for w in WEIGHTS]
-    results = dict(zip(runs, run_batch(lambda run: _measure(stroke, run), runs, workers, progress)))
+
+    def work(run: Run) -> dict:
+        if cancelled is not None and cancelled():
+            raise Cancelled("calibration cancelled")
+        return _measure(stroke, run)
+
+    results = dict(zip(runs, run_batch(work, runs, workers, progress)))
     base = {v: results[Run(None, 0.0, v)] for v in speeds}
     turn = {}
     for name in PERTURBATIONS:

@@ -129,7 +129,7 @@ class MoveKeys(_TrackEdit):
         rest = [k for k in track.keys if k not in chosen]
         track.keys[:] = rest
         for k in chosen:
-            _insert(track, Key(wrap_phase(k.phase + self.dphase), k.value + self.dvalue, k.interp))
+            _insert(track, Key(wrap_phase(k.phase + self.dphase), round(k.value + self.dvalue, 9), k.interp))  # no float noise in the file
 
 
 @dataclass
@@ -213,6 +213,22 @@ class SetPeriod(Command):
 
     def revert(self, stroke: Stroke) -> None:
         stroke.period_s = self._before
+
+
+@dataclass
+class SetCalibration(Command):
+    """A new calibration of the per-cycle layer (from `calibrate`), or None to drop it."""
+
+    calibration: dict | None
+    text: str = "calibrate the per-cycle layer"
+    _before: dict | None = field(default=None, init=False)
+
+    def apply(self, stroke: Stroke) -> None:
+        self._before = stroke.calibration
+        stroke.calibration = copy.deepcopy(self.calibration)
+
+    def revert(self, stroke: Stroke) -> None:
+        stroke.calibration = self._before
 
 
 @dataclass

@@ -129,6 +129,7 @@ def identify(stroke: Stroke, runs: int = 60, cycles: int = 4, seed: int = 0, typ
     model["r2"] = {name: round(float(v), 4) for name, v in zip(MODEL_OUTPUTS, r2_score(y_test, predicted))}
     reference = (stroke.calibration or {}).get("reference") or {"pitch_deg": 0.0, "roll_deg": 0.0}
     model["reference"] = dict(reference)
+    model["speeds_mps"] = list((stroke.calibration or {}).get("speeds_mps", [0.0, typical_speed]))
     model["method"] = {
         "runs": runs, "held_out_runs": len(held), "cycles_per_run": cycles, "samples": len(x_train) + len(x_test),
         "library": f"polynomial, degree {DEGREE}", "optimizer": f"STLSQ threshold {THRESHOLD}, alpha {ALPHA}, normalised columns",

@@ -16,7 +16,7 @@ from typing import Callable, Iterable, TypeVar
 
 import numpy as np
 
-from sim.metrics import orientation_deg
+from sim.metrics import cycle_starts, orientation_deg
 from sim.simulation import Simulation
 from sim.stroke import Stroke
 
@@ -85,8 +85,8 @@ def measure_cycles(stroke: Stroke, weights: dict[str, float], cycles: int, settl
     if sim.divergence is not None:
         raise RuntimeError(sim.divergence.message())
     heading, pitch, roll = orientation_deg(record.root_mat, sim.r0)
-    starts = [min(int(np.searchsorted(record.time, c * stroke.period_s - 1e-9)), len(record.time) - 1) for c in range(settle_cycles, total + 1)]
-    settled = record.time >= settle_cycles * stroke.period_s
+    starts = cycle_starts(record)[settle_cycles : total + 1]  # as `swimbench simulate` reports them
+    settled = record.phase >= settle_cycles - 1e-9
     xy = record.qpos[settled, :2]
     span = record.time[settled][-1] - record.time[settled][0]
     return CycleRun(

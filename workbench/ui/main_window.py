@@ -18,13 +18,16 @@ from sim.control import dof_angles
 from sim.errors import SwimbenchError
 from sim.stroke import SUFFIX, Stroke, resolve_stroke, save_stroke
 from sim.targets import FigureEightTarget, FixedTarget, LineTarget, parse_target
-from workbench.document import Document
+from workbench.calibration import calibrate
+from workbench.document import Document, SetCalibration
 from workbench.session import SPEEDS, Session
 
+from .export_dialog import ExportDialog
 from .panels import ControlPanel, EnvironmentPanel, PlotsPanel
+from .jobs import Job, start_job
 from .sim_view import SimulationView
+from .timeline import DocumentCommand, TimelineEditor
 from .tuning_panel import TuningPanel
-from .timeline import TimelineEditor
 
 FRAME_MS = 25  # aim above 30 frames a second: frames take 15-20 ms to make
 PLOT_EVERY_FRAMES = 60  # every 2 s: a plot redraw costs several frames
@@ -53,12 +56,13 @@ class MainWindow(QMainWindow):
         self.session = Session(self.document)
         self.settings = QSettings("swimbench", "workbench")
         self.frames = 0
+        self.job: Job | None = None  # the long work running, if any
         self._last_tick = time.perf_counter()
         self.fps = 0.0
 
         self.view = SimulationView(self.session)
         self.hud = QLabel()
-        self.hud.setStyleSheet("font-family: monospace;")
+        self.hud.setStyleSheet("font-family: monospace; padding: 2px 6px;")
         self.hud.setSizePolicy(QSizePolicy.Ignored, QSizePolicy.Preferred)  # a long line must not widen the window
         self.timeline = TimelineEditor(self.document, self.undo_stack)
         self.timeline.scrubbed.connect(self.scrub)
@@ -71,21 +75,17 @@ class MainWindow(QMainWindow):
         splitter = QSplitter(Qt.Vertical)
         splitter.addWidget(top)
         splitter.addWidget(self.timeline)
-        splitter.setSizes([480, 420])
+        splitter.setSizes([400, 500])
         self.setCentralWidget(splitter)
 
         self.environment = EnvironmentPanel(self.session, restart=self.restart)
         self.control = ControlPanel(self.session)
         self.plots = PlotsPanel(self.session)
+        self.panels: list[QDockWidget] = []
+        for title, widget in (("Plots", self.plots), ("Environment", self.environment), ("Control", self.control)):
+            self.add_panel(title, widget)
         self.tuning = TuningPanel(self.document, self.undo_stack)
-        self.docks = {}
-        for title, widget, area in (("Environment", self.environment, Qt.RightDockWidgetArea), ("Control", self.control, Qt.RightDockWidgetArea), ("Plots", self.plots, Qt.LeftDockWidgetArea), ("Tuning", self.tuning, Qt.RightDockWidgetArea)):
-            dock = self.docks[title] = QDockWidget(title, self)
-            dock.setObjectName(title)
-            dock.setWidget(widget)
-            self.addDockWidget(area, dock)
-        self.tabifyDockWidget(self.docks["Control"], self.docks["Tuning"])
-        self.docks["Control"].raise_()
+        self.tuning_dock = self.add_panel("Tuning", self.tuning)
 
         self._build_actions()
         self.document.subscribe(lambda _: self._update_title())
@@ -97,6 +97,18 @@ class MainWindow(QMainWindow):
         self.autosave_timer.timeout.connect(self.autosave)
         self.autosave_timer.start(AUTOSAVE_MS)
         self.resize(1400, 900)
+
+    def add_panel(self, title: str, widget: QWidget) -> QDockWidget:
+        """A panel as a tab on the right, so the swimmer and the timeline keep the width."""
+        dock = QDockWidget(title, self)
+        dock.setObjectName(title)
+        dock.setWidget(widget)
+        self.addDockWidget(Qt.RightDockWidgetArea, dock)
+        if self.panels:
+            self.tabifyDockWidget(self.panels[0], dock)
+        self.panels.append(dock)
+        self.panels[0].raise_()
+        return dock
 
     def showEvent(self, event) -> None:  # noqa: N802 - Qt's name
         super().showEvent(event)
@@ -118,6 +130,7 @@ class MainWindow(QMainWindow):
         self.recent_menu = files.addMenu("Open &Recent")
         self._action(files, "&Save", self.save, QKeySequence.Save)
         self._action(files, "Save &As...", self.save_as, QKeySequence.SaveAs)
+        self._action(files, "&Export...", lambda: ExportDialog(self.document.stroke.copy(), self.document.path and self.document.path.parent, self).open())
         files.addSeparator()
         self._action(files, "&Quit", self.close, QKeySequence.Quit)
         edit = self.menuBar().addMenu("&Edit")
@@ -128,7 +141,9 @@ class MainWindow(QMainWindow):
         edit.addAction(undo)
         edit.addAction(redo)
         self._action(edit, "Key the swimmer's current pose", self.key_current_pose)
-        self._action(self.menuBar().addMenu("&Tools"), "&Tune...", lambda: (self.docks["Tuning"].show(), self.docks["Tuning"].raise_()))
+        stroke = self.menuBar().addMenu("&Stroke")
+        self._action(stroke, "&Calibrate the per-cycle layer...", self.calibrate_stroke)
+        self._action(stroke, "&Tune...", lambda: (self.tuning_dock.show(), self.tuning_dock.raise_()))
 
         bar = QToolBar("Simulation", self)
         bar.setObjectName("simulation")
@@ -165,7 +180,7 @@ class MainWindow(QMainWindow):
             self.on_divergence()
         self.view.refresh()
         notice = f"\n{self.session.notice}" if self.session.notice else ""
-        self.hud.setText(f"{self.session.hud().line()}   {self.fps:4.0f} fps{notice}")
+        self.hud.setText(f"{self.session.hud().line()}  {self.fps:.0f} fps{notice}")
         self.timeline.set_playhead(self.session.phase())
         self.plots.sample()
         self.frames += 1
@@ -204,6 +219,21 @@ class MainWindow(QMainWindow):
         """Key the selected DOFs at the playhead with the swimmer's actual angles."""
         angles = np.degrees(dof_angles(self.session.sim.model, self.session.sim.data.qpos)[0])
         self.timeline.add_keys_from_pose(dict(zip(DOF_NAMES, angles.tolist())))
+
+    def calibrate_stroke(self) -> Job:
+        """The calibration sweep on a worker thread; its result is one undoable edit."""
+        document, stroke = self.document, self.document.stroke.copy()
+        job = start_job(self, "Calibrating the per-cycle layer: weight against turn at three speeds...",
+                        lambda progress, cancelled: calibrate(stroke, progress=progress, cancelled=cancelled))  # fmt: skip
+
+        def calibrated(calibration: dict) -> None:
+            if self.document is document:  # not if another stroke was opened meanwhile
+                self.undo_stack.push(DocumentCommand(document, SetCalibration(calibration)))
+
+        job.succeeded.connect(calibrated)
+        job.failed.connect(lambda message: self.ask("Calibration failed", message, QMessageBox.Ok))
+        self.job = job
+        return job
 
     def choose_target(self, name: str) -> None:
         if name in TARGETS:
@@ -297,6 +327,9 @@ class MainWindow(QMainWindow):
     def closeEvent(self, event) -> None:  # noqa: N802 - Qt's name
         if self.maybe_save():
             autosave_path().unlink(missing_ok=True)
+            if self.job is not None:
+                self.job.requestInterruption()
+                self.job.wait()
             self.timer.stop()
             self.tuning.shutdown()
             self.view.scene.close()

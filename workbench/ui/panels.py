@@ -82,18 +82,18 @@ class ControlPanel(QWidget):
         layout.addWidget(self.layers)
         layout.addWidget(self.palm)
         layout.addWidget(self.reach)
-        layout.addWidget(QLabel("per-cycle weights"))
+        layout.addWidget(QLabel("per-cycle weights and tempo"))
         layout.addWidget(self.weights)
         self.show_weights()
 
     def apply(self) -> None:
-        sim = self.session.sim
-        sim.layers = self.layers.currentText()
-        sim.rules = tuple(r for r, box in (("palm", self.palm), ("reach", self.reach)) if box.isChecked())
+        rules = tuple(r for r, box in (("palm", self.palm), ("reach", self.reach)) if box.isChecked())
+        self.session.set_control(self.layers.currentText(), rules)
 
     def show_weights(self) -> None:
-        w = self.session.sim.weights
-        self.weights.setText("\n".join(f"{name:11s} {value:5.2f}" for name, value in zip(PERTURBATIONS, w)))
+        sim = self.session.sim
+        lines = [f"{name:11s} {value:5.2f}" for name, value in zip(PERTURBATIONS, sim.weights)]
+        self.weights.setText("\n".join(lines + [f"{'tempo':11s} {sim.tempo:5.2f}"]))
 
 
 class PlotsPanel(QWidget):
@@ -147,7 +147,7 @@ class PlotsPanel(QWidget):
         sim = self.session.sim
         d = DOF_NAMES.index(self.dof.currentText())
         self.desired.append((sim.time, float(np.degrees(sim.q_des[d]))))
-        self.desired = [x for x in self.desired[-1500:] if x[0] > sim.time - self.WINDOW_S]
+        self.desired = [x for x in self.desired[-1500:] if sim.time - self.WINDOW_S < x[0] <= sim.time]  # a reset starts afresh
 
     def redraw(self) -> None:
         sim = self.session.sim
@@ -165,7 +165,7 @@ class PlotsPanel(QWidget):
         for i, axis in enumerate("xyz"):
             self.lines[f"F{axis}"].set_data(t, record.segment_force[recent, hand, i])
         heading, pitch, roll = orientation_deg(record.root_mat, sim.r0)
-        starts = cycle_starts(record, sim.stroke.period_s)
+        starts = cycle_starts(record)
         for values, name in ((heading, "heading"), (pitch, "pitch"), (roll, "roll")):
             self.lines[name].set_data(np.arange(len(starts)), values[starts])
         for ax in self.axes:
