@@ -36,37 +36,29 @@ FIGURE8_SECONDS = 180.0
 FIGURE8_FROM_S = 90.0
 
 
+def _tune(name: str, algorithm: str, goal_deg: float, budget: int, seed: int) -> dict:
+    """One tuning of yaw_left=goal_deg, as a row of the tables."""
+    tuner = Tuner(algorithm, budget=budget, seed=seed).fit(load_stroke(resolve_stroke(name)), resolve_goals(f"yaw_left={goal_deg}"))
+    a = tuner.achieved_
+    row = {
+        "stroke": name, "algorithm": algorithm, "goal_deg": goal_deg, "achieved_deg": a["yaw_left"]["achieved"],
+        "pitch_drift_deg": a["pitch_drift"]["achieved"], "roll_drift_deg": a["roll_drift"]["achieved"],
+        "met": abs(a["yaw_left"]["achieved"] - goal_deg) <= 2.0 and a["pitch_drift"]["achieved"] <= 3.0 and a["roll_drift"]["achieved"] <= 3.0,
+        "score": tuner.best_score_, "evaluations": tuner.evaluations_, "wall_seconds": round(tuner.wall_seconds_, 1),
+        "best_params": tuner.best_params_, "convergence": tuner.convergence(),
+    }  # fmt: skip
+    print(f"{name} {algorithm} yaw_left={goal_deg}: {row['achieved_deg']} deg/cycle, score {row['score']:.3g}, {row['evaluations']} evaluations", flush=True)
+    return row
+
+
 def tuning_runs(algorithm: str = DEFAULT_ALGORITHM, budget: int = BUDGET, seed: int = 0) -> list[dict]:
-    rows = []
-    for name in STROKES:
-        stroke = load_stroke(resolve_stroke(name))
-        for deg in YAW_GOALS:
-            tuner = Tuner(algorithm, budget=budget, seed=seed).fit(stroke, resolve_goals(f"yaw_left={deg}"))
-            a = tuner.achieved_
-            rows.append({
-                "stroke": name, "goal_deg": deg, "achieved_deg": a["yaw_left"]["achieved"],
-                "pitch_drift_deg": a["pitch_drift"]["achieved"], "roll_drift_deg": a["roll_drift"]["achieved"],
-                "met": abs(a["yaw_left"]["achieved"] - deg) <= 2.0 and a["pitch_drift"]["achieved"] <= 3.0 and a["roll_drift"]["achieved"] <= 3.0,
-                "evaluations": tuner.evaluations_, "wall_seconds": round(tuner.wall_seconds_, 1),
-                "best_params": tuner.best_params_, "convergence": tuner.convergence(),
-            })  # fmt: skip
-            print(f"{name} yaw_left={deg}: {rows[-1]['achieved_deg']} deg/cycle after {tuner.evaluations_} evaluations", flush=True)
-    return rows
+    """The must-hold goals on each stroke."""
+    return [_tune(name, algorithm, deg, budget, seed) for name in STROKES for deg in YAW_GOALS]
 
 
 def algorithm_comparison(goal_deg: float = 30, budget: int = BUDGET, seed: int = 0) -> list[dict]:
     """Every algorithm on the same goal on each stroke: how the default was chosen."""
-    rows = []
-    for name in STROKES:
-        stroke = load_stroke(resolve_stroke(name))
-        for algorithm in ALGORITHMS:
-            tuner = Tuner(algorithm, budget=budget, seed=seed).fit(stroke, resolve_goals(f"yaw_left={goal_deg}"))
-            a = tuner.achieved_
-            rows.append({"stroke": name, "algorithm": algorithm, "achieved_deg": a["yaw_left"]["achieved"], "score": tuner.best_score_,
-                         "pitch_drift_deg": a["pitch_drift"]["achieved"], "roll_drift_deg": a["roll_drift"]["achieved"],
-                         "evaluations": tuner.evaluations_, "wall_seconds": round(tuner.wall_seconds_, 1)})  # fmt: skip
-            print(f"{name} {algorithm}: {rows[-1]['achieved_deg']} deg/cycle, score {tuner.best_score_:.3g}, {tuner.evaluations_} evaluations", flush=True)
-    return rows
+    return [_tune(name, algorithm, goal_deg, budget, seed) for name in STROKES for algorithm in ALGORITHMS]
 
 
 def figure8_comparison(stroke_name: str = "breaststroke", seed: int = 0) -> dict:
