@@ -85,9 +85,10 @@ class TuningPanel(QWidget):
         self.status = QLabel("")
         self.status.setWordWrap(True)
 
-        self.figure = Figure(figsize=(3, 2), tight_layout=True)
+        self.figure = Figure(figsize=(3, 2))
         self.canvas = FigureCanvasQTAgg(self.figure)
         self.axes = self.figure.add_subplot(111)
+        self.figure.subplots_adjust(left=0.22, right=0.97, bottom=0.22, top=0.95)  # fixed: a short dock cannot fit a tight layout
         self.redraw_timer = QTimer(self)
         self.redraw_timer.setSingleShot(True)
         self.redraw_timer.timeout.connect(self.redraw)
