@@ -18,7 +18,7 @@ from . import control, fluid, mujoco_c, steering
 from .metrics import orientation_deg, run_metrics
 from .body import DOFS, SEGMENTS, BodyModel
 from .errors import NotCalibrated, SwimbenchError
-from .stroke import PERTURBATIONS, Stroke
+from .stroke import PERTURBATIONS, POLICIES, Stroke
 from .targets import Target
 
 MAX_LINEAR_SPEED = 30.0  # m/s: faster than this is a blown-up simulation
@@ -118,7 +118,10 @@ class Simulation:
     ``layers``: "basic" (the stroke alone), "cycle" (plus per-cycle weights
     toward the target) or "full" (plus the continuous rules in ``rules`` that
     the stroke enables).  ``fixed_weights`` overrides the per-cycle policy
-    every cycle.  Writing ``fluid_params`` (see ``sim.fluid.P_*``) or moving an
+    every cycle.  ``policy`` ("calibration", "model" or "fixed"; default the
+    stroke's ``per_cycle.policy``) is how the per-cycle layer chooses them: a
+    fixed policy uses the stroke's tuned weights every cycle, target or not.
+    Writing ``fluid_params`` (see ``sim.fluid.P_*``) or moving an
     interactive target changes a running simulation.
     """
 
@@ -131,10 +134,13 @@ class Simulation:
     layers: str = "full"
     rules: tuple[str, ...] = steering.RULES
     fixed_weights: dict[str, float] | None = None
+    policy_name: str | None = None
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.torso_boost_l <= 3.0:
             raise SwimbenchError(f"torso boost must be between 0 and 3 L, got {self.torso_boost_l}")
+        if self.policy_name is not None and self.policy_name not in POLICIES:
+            raise SwimbenchError(f"policy must be one of {', '.join(POLICIES)}, got '{self.policy_name}'")
         if self.layers not in steering.LAYERS:
             raise SwimbenchError(f"layers must be one of {', '.join(steering.LAYERS)}, got '{self.layers}'")
         self.body = BodyModel.build(self.timestep)
@@ -164,9 +170,14 @@ class Simulation:
         self.r0 = steering.initial_rotation(stroke.initial["pitch_deg"])
         self._mark_clock(self.phase, self.tempo)  # a new period applies from this step on
         self.policy = None
-        if stroke.calibration is not None:
-            calibration = steering.Calibration.from_dict(stroke.calibration)
-            self.policy = steering.CyclePolicy(calibration, self.r0, travel_pitch_deg=stroke.steering["travel_pitch_deg"])
+        self.policy_in_use = self.policy_name or stroke.per_cycle["policy"]
+        travel = stroke.steering["travel_pitch_deg"]
+        if self.policy_in_use == "model":
+            if stroke.per_cycle["model"] is None:
+                raise SwimbenchError(f"stroke '{stroke.name}' has no identified model for the per-cycle layer; run `swimbench identify {stroke.name}`")
+            self.policy = steering.CyclePolicy(steering.TurningModel.from_dict(stroke.per_cycle["model"]), self.r0, travel_pitch_deg=travel)
+        elif self.policy_in_use == "calibration" and stroke.calibration is not None:
+            self.policy = steering.CyclePolicy(steering.Calibration.from_dict(stroke.calibration), self.r0, travel_pitch_deg=travel)
 
     def reset(self) -> None:
         """Back to rest at the stroke's starting pose, depth and pitch."""
@@ -178,6 +189,7 @@ class Simulation:
         self._mark_clock(0.0, 1.0)
         self.divergence: Divergence | None = None
         self.weights[:] = 0.0
+        self._cycle_angles: np.ndarray | None = None
         self.data.qpos[0:3] = (0.0, 0.0, -self.stroke.initial["depth_m"])
         self.data.qpos[3:7] = steering.quaternion_of(self.r0)
         self.pose_to_qpos(self.desired_pose(0.0), self.data.qpos)
@@ -241,7 +253,12 @@ class Simulation:
             self.weights[:] = [self.fixed_weights.get(n, 0.0) for n in PERTURBATIONS]
             return
         self.weights[:] = 0.0
-        if self.layers == "basic" or self.target is None:
+        if self.layers == "basic":
+            return
+        if self.policy_in_use == "fixed":
+            self.weights[:] = [self.stroke.per_cycle["weights"].get(n, 0.0) for n in PERTURBATIONS]
+            return
+        if self.target is None:
             return
         if self.policy is None:
             raise NotCalibrated(f"stroke '{self.stroke.name}' has no calibration for the per-cycle layer; run `swimbench calibrate {self.stroke.name}`")
@@ -252,8 +269,15 @@ class Simulation:
         pitch, roll = last_cycle[:2] / max(last_cycle[2], 1.0)  # the means over the last cycle
         target_pos, target_vel = self._target_state()
         ahead = target_pos + self.stroke.period_s * target_vel  # where the target will be when this cycle ends
-        self.weights[:] = self.policy.weights(self.data.xmat[root], com, speed, ahead, pitch, roll)
+        self.weights[:] = self.policy.weights(self.data.xmat[root], com, speed, ahead, pitch, roll, self.cycle_state())
         self._mark_clock(self.phase, self.policy.tempo(com, target_pos, target_vel, self.stroke.steering["tempo_min"]))
+
+    def cycle_state(self) -> np.ndarray:
+        """The turning model's state (steering.MODEL_STATE) now; call once per cycle start."""
+        angles = np.array([a[0] for a in orientation_deg(self.data.xmat[self.body.body_ids[0]].reshape(1, 9), self.r0)])
+        last = (angles - self._cycle_angles + 180.0) % 360.0 - 180.0 if self._cycle_angles is not None else np.zeros(3)
+        self._cycle_angles = angles
+        return np.concatenate([angles[1:], last])
 
     def _target_state(self) -> tuple[np.ndarray, np.ndarray]:
         """The target's position and velocity now (central difference over 0.1 s)."""

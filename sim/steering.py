@@ -80,33 +80,91 @@ class Calibration:
     def to_dict(self) -> dict:
         return {"speeds_mps": self.speeds_mps, "weights": self.weights, "turn_deg": self.turn_deg, "reference": self.reference}
 
-    def weight_for(self, name: str, wanted_deg: float, speed: float) -> float:
-        """The weight that turns `wanted_deg` (>= 0) per cycle at `speed`: the table inverted."""
-        if wanted_deg <= 0.0:
-            return 0.0
+    def weight_for(self, name: str, wanted_deg: float, speed: float, state=None) -> float:
+        """The weight that turns `wanted_deg` (>= 0) per cycle at `speed`: the table inverted (`state` is unused)."""
         table = np.array(self.turn_deg[name])  # (speeds, weights)
         speeds = np.array(self.speeds_mps)
         order = np.argsort(speeds)
         at_speed = np.array([np.interp(speed, speeds[order], table[order, j]) for j in range(table.shape[1])])
-        angles = np.concatenate([[0.0], np.maximum.accumulate(np.maximum(at_speed, 0.0))])
-        weights = np.concatenate([[0.0], self.weights])
-        if angles[-1] <= 1e-9:
+        return invert_response(self.weights, at_speed, wanted_deg)
+
+
+def invert_response(weights, turns, wanted_deg: float) -> float:
+    """The weight giving `wanted_deg` on a weight -> turn curve that starts at (0, 0).
+
+    The curve is made monotone (its running maximum), so it inverts by
+    interpolation; the last weight when the wanted turn is out of reach.
+    """
+    if wanted_deg <= 0.0:
+        return 0.0
+    angles = np.concatenate([[0.0], np.maximum.accumulate(np.maximum(np.asarray(turns, dtype=float), 0.0))])
+    if angles[-1] <= 1e-9:
+        return 0.0
+    return float(np.interp(min(wanted_deg, angles[-1]), angles, np.concatenate([[0.0], weights])))
+
+
+# The cycle's inputs: speed and weights, then the state the swimmer is in at
+# its start (attitude, and the last cycle's changes, which carry momentum).
+MODEL_STATE = ("pitch_deg", "roll_deg", "last_heading_change_deg", "last_pitch_change_deg", "last_roll_change_deg")
+MODEL_INPUTS = ("speed_mps", *(f"w_{n}" for n in PERTURBATIONS), *MODEL_STATE)
+MODEL_OUTPUTS = ("heading_change_deg", "pitch_change_deg", "roll_change_deg", "speed_next_mps")
+MODEL_WEIGHTS = tuple(np.linspace(0.0, 1.0, 21)[1:])  # where the model is inverted
+
+
+@dataclass(frozen=True)
+class TurningModel:
+    """The identified per-cycle model (workbench.identification), evaluated with numpy alone.
+
+    Each output is ``coefficients @ f`` with ``f[k] = prod_j x[j] ** powers[k][j]``
+    and ``x`` = MODEL_INPUTS: a polynomial, stored as plain numbers.
+    """
+
+    powers: np.ndarray  # (features, inputs)
+    coefficients: np.ndarray  # (outputs, features)
+    reference: dict[str, float]
+    speeds_mps: list[float]  # the speeds it was fitted over; the fastest is the cruise the tempo needs
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "TurningModel":
+        if tuple(d["inputs"]) != MODEL_INPUTS or tuple(d["outputs"]) != MODEL_OUTPUTS:
+            raise SwimbenchError(f"turning model: expected inputs {', '.join(MODEL_INPUTS)} and outputs {', '.join(MODEL_OUTPUTS)}; re-run `swimbench identify`")
+        return cls(np.array(d["powers"], dtype=float), np.array(d["coefficients"], dtype=float),
+                   dict(d.get("reference", {"pitch_deg": 0.0, "roll_deg": 0.0})), list(d.get("speeds_mps", [0.5])))  # fmt: skip
+
+    def predict(self, x: np.ndarray) -> np.ndarray:
+        """Outputs (N, 4) for inputs (N, 12)."""
+        features = np.prod(np.asarray(x, dtype=float)[:, None, :] ** self.powers[None], axis=2)
+        return features @ self.coefficients.T
+
+    def weight_for(self, name: str, wanted_deg: float, speed: float, state=None) -> float:
+        """The weight of one sequence whose predicted extra turn, over none, is `wanted_deg`.
+
+        `state` is MODEL_STATE's values at the cycle start (zeros if not given).
+        """
+        if wanted_deg <= 0.0:
             return 0.0
-        # the last weight when the wanted turn is out of reach; a monotone table inverts by interpolation
-        return float(np.interp(min(wanted_deg, angles[-1]), angles, weights))
+        axis, sign = SEQUENCE_AXIS[name]
+        x = np.zeros((len(MODEL_WEIGHTS) + 1, len(MODEL_INPUTS)))
+        x[:, 0] = speed
+        if state is not None:
+            x[:, 1 + len(PERTURBATIONS):] = state
+        x[1:, 1 + PERTURBATIONS.index(name)] = MODEL_WEIGHTS
+        out = self.predict(x)[:, ("heading", "pitch", "roll").index(axis)]
+        return invert_response(MODEL_WEIGHTS, sign * (out[1:] - out[0]), wanted_deg)
 
 
 @dataclass
 class CyclePolicy:
     """Chooses the six weights at each cycle start from where the target is."""
 
-    calibration: Calibration
+    calibration: Calibration | TurningModel
     r0: np.ndarray
     gain: float = 1.0
     travel_pitch_deg: float = 0.0  # the stroke file's steering.travel_pitch_deg
 
-    def weights(self, root_mat: np.ndarray, com: np.ndarray, speed: float, target: np.ndarray, pitch_deg: float, roll_deg: float) -> np.ndarray:
-        """Weights for the coming cycle; pitch and roll are the swimmer's mean over the last one.
+    def weights(self, root_mat: np.ndarray, com: np.ndarray, speed: float, target: np.ndarray, pitch_deg: float, roll_deg: float, state=None) -> np.ndarray:
+        """Weights for the coming cycle; pitch and roll are the swimmer's mean over the last one,
+        `state` the model's MODEL_STATE at this cycle start.
 
         Heading is steered by the whole yaw error; pitch toward the target's
         elevation and roll back to the unperturbed stroke's, by half the error
@@ -131,7 +189,7 @@ class CyclePolicy:
         out = np.zeros(len(PERTURBATIONS))
         for i, name in enumerate(PERTURBATIONS):
             axis, sign = SEQUENCE_AXIS[name]
-            out[i] = self.calibration.weight_for(name, sign * wanted[axis], speed)
+            out[i] = self.calibration.weight_for(name, sign * wanted[axis], speed, state)
         return out
 
     def tempo(self, com: np.ndarray, target: np.ndarray, target_vel: np.ndarray, tempo_min: float) -> float:

@@ -28,6 +28,7 @@ from .jobs import Job, start_job
 from .sim_view import SimulationView
 from .timeline import DocumentCommand, TimelineEditor
 from .video_panel import VideoPanel
+from .tuning_panel import TuningPanel
 
 FRAME_MS = 25  # aim above 30 frames a second: frames take 15-20 ms to make
 PLOT_EVERY_FRAMES = 60  # every 2 s: a plot redraw costs several frames
@@ -87,6 +88,8 @@ class MainWindow(QMainWindow):
             self.add_panel(title, widget)
         self.video_panel = VideoPanel(self.session)
         self.video_dock = self.add_panel("Reference video", self.video_panel)
+        self.tuning = TuningPanel(self.document, self.undo_stack)
+        self.tuning_dock = self.add_panel("Tuning", self.tuning)
 
         self._build_actions()
         self.document.subscribe(lambda _: self._update_title())
@@ -145,6 +148,7 @@ class MainWindow(QMainWindow):
         self._action(edit, "Key the swimmer's current pose", self.key_current_pose)
         stroke = self.menuBar().addMenu("&Stroke")
         self._action(stroke, "&Calibrate the per-cycle layer...", self.calibrate_stroke)
+        self._action(stroke, "&Tune...", lambda: (self.tuning_dock.show(), self.tuning_dock.raise_()))
 
         bar = QToolBar("Simulation", self)
         bar.setObjectName("simulation")
@@ -272,6 +276,7 @@ class MainWindow(QMainWindow):
         self.session.set_document(document)
         document.subscribe(lambda _: self._update_title())
         self.timeline.set_document(document)
+        self.tuning.set_document(document)
         self._update_title()
 
     def new_stroke(self) -> None:
@@ -332,6 +337,7 @@ class MainWindow(QMainWindow):
                 self.job.wait()
             self.timer.stop()
             self.video_panel.close_panel()
+            self.tuning.shutdown()
             self.view.scene.close()
             event.accept()
         else:
