@@ -171,7 +171,7 @@ class Simulation:
         self._mark_clock(self.phase, self.tempo)  # a new period applies from this step on
         self.policy = None
         self.policy_in_use = self.policy_name or stroke.per_cycle["policy"]
-        travel = stroke.steering["travel_pitch_deg"]
+        travel = stroke.per_cycle["travel_pitch_deg"]
         if self.policy_in_use == "model":
             if stroke.per_cycle["model"] is None:
                 raise SwimbenchError(f"stroke '{stroke.name}' has no identified model for the per-cycle layer; run `swimbench identify {stroke.name}`")
@@ -270,7 +270,7 @@ class Simulation:
         target_pos, target_vel = self._target_state()
         ahead = target_pos + self.stroke.period_s * target_vel  # where the target will be when this cycle ends
         self.weights[:] = self.policy.weights(self.data.xmat[root], com, speed, ahead, pitch, roll, self.cycle_state())
-        self._mark_clock(self.phase, self.policy.tempo(com, target_pos, target_vel, self.stroke.steering["tempo_min"]))
+        self._mark_clock(self.phase, self.policy.tempo(com, target_pos, target_vel, self.stroke.per_cycle["tempo_min"]))
 
     def cycle_state(self) -> np.ndarray:
         """The turning model's state (steering.MODEL_STATE) now; call once per cycle start."""

@@ -160,7 +160,7 @@ class CyclePolicy:
     calibration: Calibration | TurningModel
     r0: np.ndarray
     gain: float = 1.0
-    travel_pitch_deg: float = 0.0  # the stroke file's steering.travel_pitch_deg
+    travel_pitch_deg: float = 0.0  # the stroke file's per_cycle.travel_pitch_deg
 
     def weights(self, root_mat: np.ndarray, com: np.ndarray, speed: float, target: np.ndarray, pitch_deg: float, roll_deg: float, state=None) -> np.ndarray:
         """Weights for the coming cycle; pitch and roll are the swimmer's mean over the last one,

@@ -193,14 +193,9 @@ def default_rules() -> dict[str, dict[str, Any]]:
 
 
 def default_per_cycle() -> dict[str, Any]:
-    """The per-cycle layer inverts the calibration; no fixed weights, no model."""
-    return {"policy": "calibration", "weights": {}, "model": None}
-
-
-def default_steering() -> dict[str, float]:
-    """The per-cycle layer's settings: never slower than the stroke's own rate, and no lean toward
-    the target (a prone stroke travels where it heads)."""
-    return {"tempo_min": 1.0, "travel_pitch_deg": 0.0}
+    """The per-cycle layer inverts the calibration (no fixed weights, no model), never slows the
+    stroke, and asks for no lean toward the target (a prone stroke travels where it heads)."""
+    return {"policy": "calibration", "weights": {}, "model": None, "tempo_min": 1.0, "travel_pitch_deg": 0.0}
 
 
 def default_initial() -> dict[str, float]:
@@ -223,7 +218,6 @@ class Stroke:
     calibration: dict[str, Any] | None = None
     per_cycle: dict[str, Any] = field(default_factory=default_per_cycle)
     initial: dict[str, float] = field(default_factory=default_initial)
-    steering: dict[str, float] = field(default_factory=default_steering)
     metadata: dict[str, Any] = field(default_factory=dict)
 
     def copy(self) -> Stroke:
@@ -448,6 +442,12 @@ def _read_per_cycle(check: _Checker, value: Any) -> dict:
         out["weights"][name] = check.number(w, f"per_cycle.weights.{name}")
     if value.get("model") is not None:
         out["model"] = _read_model(check, value["model"], "per_cycle.model")
+    for item in ("tempo_min", "travel_pitch_deg"):
+        if item in value:
+            out[item] = check.number(value[item], f"per_cycle.{item}")
+    if not 0.2 <= out["tempo_min"] <= 1.0:
+        check.fail("per_cycle.tempo_min", f"expected a fraction in [0.2, 1], got {_got(out['tempo_min'])}",
+                   "the slowest stroke rate the per-cycle layer may choose, as a fraction of the stroke's own; 1 never slows")
     if out["policy"] == "model" and out["model"] is None:
         check.fail("per_cycle.policy", "the policy is 'model' but there is no model", "run `swimbench identify` on the stroke, or set the policy to 'calibration'")
     return out
@@ -455,7 +455,7 @@ def _read_per_cycle(check: _Checker, value: Any) -> dict:
 
 def _read_v1(check: _Checker, d: dict) -> Stroke:
     check.fields(d, "", required=("format", "version", "name", "angles", "period_s", "basic"),
-                 optional=("description", "initial", "perturbations", "rules", "steering", "calibration", "per_cycle", "metadata"))
+                 optional=("description", "initial", "perturbations", "rules", "calibration", "per_cycle", "metadata"))
     if d["angles"] != "degrees":
         check.fail("angles", f"expected 'degrees', got {_got(d['angles'])}",
                    'this version stores every angle in degrees; convert the values and write "degrees"')
@@ -470,10 +470,6 @@ def _read_v1(check: _Checker, d: dict) -> Stroke:
     initial = default_initial()
     for item, value in check.fields(d.get("initial", {}), "initial", (), tuple(initial)).items():
         initial[item] = check.number(value, f"initial.{item}")
-
-    steering = default_steering()
-    for item, value in check.fields(d.get("steering", {}), "steering", (), tuple(steering)).items():
-        steering[item] = check.number(value, f"steering.{item}")
 
     perturbations = {p: TrackSet() for p in PERTURBATIONS}
     for p, value in check.fields(d.get("perturbations", {}), "perturbations", (), PERTURBATIONS).items():
@@ -491,13 +487,6 @@ def _read_v1(check: _Checker, d: dict) -> Stroke:
                 check.fail(f"{at}.strength", f"expected a strength >= 0, got {_got(value['strength'])}",
                            "0 removes the rule's effect, 1 is the default")
             rules[rule]["strength"] = strength
-
-    steering = default_steering()
-    for item, value in check.fields(d.get("steering", {}), "steering", (), tuple(steering)).items():
-        steering[item] = check.number(value, f"steering.{item}")
-    if not 0.2 <= steering["tempo_min"] <= 1.0:
-        check.fail("steering.tempo_min", f"expected a fraction in [0.2, 1], got {_got(steering['tempo_min'])}",
-                   "the slowest stroke rate the per-cycle layer may choose, as a fraction of the stroke's own; 1 never slows")
 
     calibration = d.get("calibration")
     if calibration is not None and not isinstance(calibration, dict):
@@ -517,7 +506,6 @@ def _read_v1(check: _Checker, d: dict) -> Stroke:
         calibration=check.json_value(calibration, "calibration"),
         per_cycle=per_cycle,
         initial=initial,
-        steering=steering,
         metadata=check.json_value(metadata, "metadata"),
     )
 
@@ -602,7 +590,6 @@ def stroke_to_dict(stroke: Stroke) -> dict:
         "basic": _track_set_to_dict(stroke.basic),
         "perturbations": {p: _track_set_to_dict(t) for p, t in _ordered(stroke.perturbations, PERTURBATIONS)},
         "rules": {r: dict(_ordered(v, ("enabled", "strength"))) for r, v in _ordered(stroke.rules, RULES)},
-        "steering": dict(stroke.steering),
         "calibration": copy.deepcopy(stroke.calibration),
         **({"per_cycle": copy.deepcopy(stroke.per_cycle)} if stroke.per_cycle != default_per_cycle() else {}),
         "metadata": copy.deepcopy(stroke.metadata),
@@ -736,26 +723,12 @@ def stroke_schema() -> dict:
                 "additionalProperties": False,
                 "properties": {r: {"$ref": "#/$defs/rule"} for r in RULES},
             },
-            "steering": {
-                "type": "object",
-                "additionalProperties": False,
-                "description": "Settings of the per-cycle layer.",
-                "properties": {
-                    "tempo_min": {**number, "minimum": 0.2, "maximum": 1.0, "default": 1.0,
-                                  "description": "Slowest stroke rate the per-cycle layer may choose to keep pace "
-                                                 "with a slower target, as a fraction of the stroke's own; 1 never slows."},
-                    "travel_pitch_deg": {**number, "default": 0.0,
-                                         "description": "Pitch change, degrees, the per-cycle layer asks for while the target "
-                                                        "is ahead (negative leans forward): how an upright stroke travels. "
-                                                        "0 for prone strokes."},
-                },
-            },
             "calibration": {"type": ["object", "null"], "default": None,
                             "description": "Per-cycle layer calibration; free-form in this version."},
             "per_cycle": {
                 "type": "object",
                 "additionalProperties": False,
-                "description": "How the per-cycle layer chooses its weights. Left out when it is the default.",
+                "description": "How the per-cycle layer chooses its weights and tempo. Left out when it is the default.",
                 "properties": {
                     "policy": {"enum": list(POLICIES), "default": "calibration",
                                "description": "calibration: invert the calibration table; model: invert the identified model; "
@@ -763,6 +736,13 @@ def stroke_schema() -> dict:
                     "weights": {"type": "object", "default": {}, "propertyNames": {"enum": list(PERTURBATIONS)},
                                 "additionalProperties": number, "description": "Per-cycle weights of the fixed policy."},
                     "model": {"oneOf": [{"type": "null"}, {"$ref": "#/$defs/turningModel"}], "default": None},
+                    "tempo_min": {**number, "minimum": 0.2, "maximum": 1.0, "default": 1.0,
+                                  "description": "Slowest stroke rate the per-cycle layer may choose to keep pace "
+                                                 "with a slower target, as a fraction of the stroke's own; 1 never slows."},
+                    "travel_pitch_deg": {**number, "default": 0.0,
+                                         "description": "Pitch change, degrees, the per-cycle layer asks for while the target "
+                                                        "is ahead (negative leans forward): how an upright stroke travels. "
+                                                        "0 for prone strokes."},
                 },
             },
             "metadata": {"type": "object", "default": {}, "description": "Free-form: author, notes, ..."},

@@ -45,7 +45,7 @@ def full_stroke() -> Stroke:
     stroke.rules["palm"] = {"enabled": False, "strength": 0.25}
     stroke.calibration = {"gains": [[1.0, 0.0], [0.5, 2.0]], "model": "linear", "ok": True, "none": None}
     stroke.initial = {"pitch_deg": 90.0, "depth_m": 0.35}
-    stroke.steering = {"tempo_min": 0.75, "travel_pitch_deg": -12.5}
+    stroke.per_cycle.update(tempo_min=0.75, travel_pitch_deg=-12.5)
     stroke.metadata = {"author": "Zoë", "notes": ["first", "second"], "revision": 3}
     return stroke
 
@@ -87,7 +87,7 @@ def test_minimal_document_takes_defaults():
     assert set(stroke.perturbations) == set(PERTURBATIONS)
     assert stroke.rules == {"palm": {"enabled": True, "strength": 1.0}, "reach": {"enabled": True, "strength": 1.0}}
     assert stroke.initial == {"pitch_deg": 0.0, "depth_m": 0.1}
-    assert stroke.steering == {"tempo_min": 1.0, "travel_pitch_deg": 0.0}
+    assert stroke.per_cycle["policy"] == "calibration" and stroke.per_cycle["tempo_min"] == 1.0 and stroke.per_cycle["travel_pitch_deg"] == 0.0
     assert stroke.calibration is None and stroke.metadata == {} and stroke.description == ""
 
 
@@ -235,10 +235,10 @@ BAD_INPUTS = {
     "initial typo": (edit(set_in(lambda d: d["initial"], "depth", 1.0)), ["initial.depth: unknown field", "'depth_m'"]),
     "initial null": (edit(set_in(lambda d: d["initial"], "pitch_deg", None)),
                      ["initial.pitch_deg: expected a number, got null"]),
-    "tempo out of range": (edit(set_in(top, "steering", {"tempo_min": 0.0})),
-                           ["steering.tempo_min: expected a fraction in [0.2, 1], got 0"]),
-    "steering typo": (edit(set_in(lambda d: d["steering"], "travel_pitch", -5)),
-                      ["steering.travel_pitch: unknown field", "'travel_pitch_deg'"]),
+    "tempo out of range": (edit(set_in(top, "per_cycle", {"tempo_min": 0.0})),
+                           ["per_cycle.tempo_min: expected a fraction in [0.2, 1], got 0"]),
+    "per_cycle typo": (edit(set_in(top, "per_cycle", {"travel_pitch": -5})),
+                      ["per_cycle.travel_pitch: unknown field", "'travel_pitch_deg'"]),
     "calibration number": (edit(set_in(top, "calibration", 3)), ["calibration: expected an object or null, got 3"]),
     "metadata list": (edit(set_in(top, "metadata", [])), ["metadata: expected an object, got an array"]),
     "metadata NaN": (VALID_TEXT.replace('"revision": 3', '"revision": NaN'),

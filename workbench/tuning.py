@@ -140,7 +140,7 @@ def apply_params(stroke: Stroke, params: dict[str, float], goals: Goals | None =
                     track.keys.sort(key=lambda k: k.phase)
         elif name == "period_s":
             out.period_s = float(value)
-    out.per_cycle = {"policy": "fixed", "weights": weights_of(params), "model": stroke.per_cycle["model"]}
+    out.per_cycle = {**stroke.per_cycle, "policy": "fixed", "weights": weights_of(params)}
     return out
 
 
