@@ -33,3 +33,19 @@ def swim(stroke: str, seconds: float = 20.0) -> dict:
 @pytest.fixture
 def swum():
     return swim
+
+
+@pytest.fixture
+def workbench_window(qtbot, tmp_path, monkeypatch):
+    """The workbench on the breaststroke, shown offscreen, autosaving into tmp_path, no recent files."""
+    from workbench.document import Document
+    from workbench.ui.main_window import MainWindow
+
+    monkeypatch.setattr("workbench.ui.main_window.autosave_path", lambda: tmp_path / "autosave.stroke.json")
+    w = MainWindow(Document.open(resolve_stroke("breaststroke")))
+    w.settings.clear()
+    qtbot.addWidget(w)
+    w.show()
+    yield w
+    w.timer.stop()
+    w.video_panel.close_panel()

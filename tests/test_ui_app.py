@@ -6,18 +6,16 @@ from PyQt5.QtCore import QPoint, Qt
 from PyQt5.QtWidgets import QApplication, QMessageBox
 
 from qt_input import drag
-from sim.stroke import load_stroke, resolve_stroke
+from sim.stroke import load_stroke
 from sim.targets import InteractiveTarget
-from workbench.document import Document, SetKey
-from workbench.ui.main_window import MainWindow
+from workbench.document import SetKey
 from workbench.ui.timeline import DocumentCommand
 
 
 @pytest.fixture
-def window(qtbot, tmp_path, monkeypatch):
-    monkeypatch.setattr("workbench.ui.main_window.autosave_path", lambda: tmp_path / "autosave.stroke.json")
-    w = MainWindow(Document.open(resolve_stroke("breaststroke")))
-    w.settings.clear()
+def window(workbench_window):
+    """The workbench, with its questions recorded and answered Discard (or No)."""
+    w = workbench_window
     w.questions = []
 
     def answer(title, text, buttons):
@@ -25,10 +23,7 @@ def window(qtbot, tmp_path, monkeypatch):
         return QMessageBox.Discard if buttons & QMessageBox.Discard else QMessageBox.No
 
     w.ask = answer
-    qtbot.addWidget(w)
-    w.show()
-    yield w
-    w.timer.stop()
+    return w
 
 
 def test_the_default_stroke_swims(window, qtbot):

@@ -8,28 +8,20 @@ import pytest
 from PyQt5.QtCore import QPoint, Qt
 from PyQt5.QtGui import QColor
 
-from sim.stroke import resolve_stroke
 from synthetic_video import swinging_arm
-from workbench.document import Document
-from workbench.ui.main_window import MainWindow
 from workbench.video.clip import write_video
 
 BREASTSTROKE_CLIP = Path(__file__).resolve().parent.parent / "videos" / "breaststroke_poolside.mp4"
 
 
 @pytest.fixture
-def window(qtbot, tmp_path, monkeypatch):
-    monkeypatch.setattr("workbench.ui.main_window.autosave_path", lambda: tmp_path / "autosave.stroke.json")
-    w = MainWindow(Document.open(resolve_stroke("breaststroke")))
-    w.settings.clear()
+def window(workbench_window):
+    """The workbench with its reference-video tab in front and its warnings recorded."""
+    w = workbench_window
     w.warnings = []
     w.video_panel.warn = lambda title, text: w.warnings.append((title, text))
-    qtbot.addWidget(w)
-    w.show()
     w.video_dock.raise_()
-    yield w
-    w.timer.stop()
-    w.video_panel.close_panel()
+    return w
 
 
 @pytest.fixture
