@@ -171,13 +171,13 @@ class Simulation:
         self._mark_clock(self.phase, self.tempo)  # a new period applies from this step on
         self.policy = None
         self.policy_in_use = self.policy_name or stroke.per_cycle["policy"]
-        travel = stroke.per_cycle["travel_pitch_deg"]
+        travel = {"travel_pitch_deg": stroke.per_cycle["travel_pitch_deg"], "travel_roll_deg": stroke.per_cycle["travel_roll_deg"]}
         if self.policy_in_use == "model":
             if stroke.per_cycle["model"] is None:
                 raise SwimbenchError(f"stroke '{stroke.name}' has no identified model for the per-cycle layer; run `swimbench identify {stroke.name}`")
-            self.policy = steering.CyclePolicy(steering.TurningModel.from_dict(stroke.per_cycle["model"]), self.r0, travel_pitch_deg=travel)
+            self.policy = steering.CyclePolicy(steering.TurningModel.from_dict(stroke.per_cycle["model"]), self.r0, **travel)
         elif self.policy_in_use == "calibration" and stroke.calibration is not None:
-            self.policy = steering.CyclePolicy(steering.Calibration.from_dict(stroke.calibration), self.r0, travel_pitch_deg=travel)
+            self.policy = steering.CyclePolicy(steering.Calibration.from_dict(stroke.calibration), self.r0, **travel)
 
     def reset(self) -> None:
         """Back to rest at the stroke's starting pose, depth and pitch."""

@@ -161,6 +161,7 @@ class CyclePolicy:
     r0: np.ndarray
     gain: float = 1.0
     travel_pitch_deg: float = 0.0  # the stroke file's per_cycle.travel_pitch_deg
+    travel_roll_deg: float = 0.0  # and its per_cycle.travel_roll_deg
 
     def weights(self, root_mat: np.ndarray, com: np.ndarray, speed: float, target: np.ndarray, pitch_deg: float, roll_deg: float, state=None) -> np.ndarray:
         """Weights for the coming cycle; pitch and roll are the swimmer's mean over the last one,
@@ -180,11 +181,13 @@ class CyclePolicy:
         elevation = math.degrees(math.atan2(target[2] - com[2], max(math.hypot(*(target[:2] - com[:2])), ELEVATION_RANGE_M)))
         reference = self.calibration.reference
         facing = (math.cos(math.radians(yaw_error)) - TRAVEL_FACING_COS) / (1.0 - TRAVEL_FACING_COS)
-        ahead = max(0.0, facing) * min(1.0, math.hypot(*(target[:2] - com[:2])) / TRAVEL_FADE_M)
+        fade = min(1.0, math.hypot(*(target[:2] - com[:2])) / TRAVEL_FADE_M)
+        ahead = max(0.0, facing) * fade
+        beside = math.sin(math.radians(yaw_error)) * fade
         wanted = {
             "heading": self.gain * yaw_error,
             "pitch": ATTITUDE_GAIN * (elevation + reference["pitch_deg"] - pitch_deg) + self.travel_pitch_deg * ahead,
-            "roll": ATTITUDE_GAIN * (reference["roll_deg"] - roll_deg),
+            "roll": ATTITUDE_GAIN * (reference["roll_deg"] - roll_deg) + self.travel_roll_deg * beside,
         }
         out = np.zeros(len(PERTURBATIONS))
         for i, name in enumerate(PERTURBATIONS):

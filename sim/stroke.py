@@ -195,7 +195,7 @@ def default_rules() -> dict[str, dict[str, Any]]:
 def default_per_cycle() -> dict[str, Any]:
     """The per-cycle layer inverts the calibration (no fixed weights, no model), never slows the
     stroke, and asks for no lean toward the target (a prone stroke travels where it heads)."""
-    return {"policy": "calibration", "weights": {}, "model": None, "tempo_min": 1.0, "travel_pitch_deg": 0.0}
+    return {"policy": "calibration", "weights": {}, "model": None, "tempo_min": 1.0, "travel_pitch_deg": 0.0, "travel_roll_deg": 0.0}
 
 
 def default_initial() -> dict[str, float]:
@@ -442,7 +442,7 @@ def _read_per_cycle(check: _Checker, value: Any) -> dict:
         out["weights"][name] = check.number(w, f"per_cycle.weights.{name}")
     if value.get("model") is not None:
         out["model"] = _read_model(check, value["model"], "per_cycle.model")
-    for item in ("tempo_min", "travel_pitch_deg"):
+    for item in ("tempo_min", "travel_pitch_deg", "travel_roll_deg"):
         if item in value:
             out[item] = check.number(value[item], f"per_cycle.{item}")
     if not 0.2 <= out["tempo_min"] <= 1.0:
@@ -743,6 +743,10 @@ def stroke_schema() -> dict:
                                          "description": "Pitch change, degrees, the per-cycle layer asks for while the target "
                                                         "is ahead (negative leans forward): how an upright stroke travels. "
                                                         "0 for prone strokes."},
+                    "travel_roll_deg": {**number, "default": 0.0,
+                                        "description": "Roll change, degrees, the per-cycle layer asks for toward a target "
+                                                       "beside the swimmer (positive leans toward it): how an upright stroke "
+                                                       "travels sideways. 0 for prone strokes."},
                 },
             },
             "metadata": {"type": "object", "default": {}, "description": "Free-form: author, notes, ..."},
