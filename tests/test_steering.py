@@ -116,6 +116,23 @@ def test_an_upright_stroke_leans_toward_a_target_it_faces_and_not_one_beside_it(
     assert prone.weights(initial_rotation(0.0).reshape(-1), np.zeros(3), 0.0, np.array((5.0, 0.0, 0.0)), 0.0, 0.0)[pitch_down] == 0.0
 
 
+def test_an_upright_stroke_leans_sideways_toward_a_target_beside_it():
+    table = {name: [[5.0, 10.0, 15.0, 20.0]] for name in PERTURBATIONS}
+    calibration = Calibration([0.0], [0.25, 0.5, 0.75, 1.0], table, {"pitch_deg": 0.0, "roll_deg": 0.0})
+    policy = CyclePolicy(calibration, initial_rotation(90.0), travel_roll_deg=10.0)
+    upright = initial_rotation(90.0).reshape(-1)
+    roll_left, roll_right = PERTURBATIONS.index("roll_left"), PERTURBATIONS.index("roll_right")
+
+    def weights(target):
+        return policy.weights(upright, np.zeros(3), 0.0, np.array(target), 0.0, 0.0)
+
+    assert weights((0.0, 5.0, 0.0))[roll_left] == pytest.approx(0.5) and weights((0.0, 5.0, 0.0))[roll_right] == 0.0
+    assert weights((0.0, -5.0, 0.0))[roll_right] == pytest.approx(0.5) and weights((0.0, -5.0, 0.0))[roll_left] == 0.0
+    assert weights((5.0, 0.0, 0.0))[[roll_left, roll_right]].tolist() == [0.0, 0.0]  # ahead: no sideways lean
+    prone = CyclePolicy(calibration, initial_rotation(0.0))
+    assert prone.weights(initial_rotation(0.0).reshape(-1), np.zeros(3), 0.0, np.array((0.0, 5.0, 0.0)), 0.0, 0.0)[roll_left] == 0.0
+
+
 @functools.lru_cache(maxsize=None)
 def _effect(stroke_name: str, sequence: str | None) -> dict:
     return _measure(load_stroke(resolve_stroke(stroke_name)), Run(sequence, 1.0, 0.0))
@@ -131,9 +148,9 @@ def test_each_sequence_turns_the_body_the_way_its_name_says(name, sequence):
 
 
 # ---------------------------------------------------------------- following
-@pytest.mark.parametrize("name", ["breaststroke", "front_crawl"])
-def test_a_calibrated_stroke_closes_on_a_target_to_its_side(name):
-    sim = Simulation(load_stroke(resolve_stroke(name)), target=FixedTarget((0.0, 5.0, -0.3)))
+@pytest.mark.parametrize("name, side", [("breaststroke", 5.0), ("front_crawl", 5.0), ("treading_water", 5.0), ("treading_water", -5.0)])
+def test_a_calibrated_stroke_closes_on_a_target_to_its_side(name, side):
+    sim = Simulation(load_stroke(resolve_stroke(name)), target=FixedTarget((0.0, side, -0.3)))
     sim.run(30.0)
     assert sim.metrics()["tracking_error_final_m"] < 2.5
 
