@@ -173,7 +173,9 @@ class CyclePolicy:
         travels by leaning: travel_pitch_deg is added to the wanted pitch once
         it faces the target (growing from none at 45 deg off ahead to all of
         it dead ahead) and fades out within TRAVEL_FADE_M of it, so it turns
-        before it leans.
+        before it leans forward; travel_roll_deg is added to the wanted roll
+        toward the target's side (with the sine of the yaw error, faded the
+        same way), so it leans sideways toward a target beside it as it turns.
         """
         s = root_mat.reshape(3, 3) @ self.r0.T
         local = s.T @ (target - com)
