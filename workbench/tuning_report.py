@@ -5,7 +5,7 @@
 Tunes yaw_left 15, 30 and 45 degrees per cycle on treading water and on
 breaststroke (default algorithm, budget 150), identifies breaststroke's
 turning model, and follows the figure eight with the calibration and with the
-model policy.  Writes results.json and convergence.png into --out and prints
+model policy.  Writes tuning-results.json and tuning-convergence.png (the names docs/ uses) into --out and prints
 the tables as Markdown.  `--compare-algorithms` runs every algorithm on
 yaw_left=30 instead: the measurement behind the default.
 """
@@ -122,8 +122,8 @@ def main(argv: list[str] | None = None) -> int:
     rows = [] if args.skip_tuning else tuning_runs()
     figure8 = None if args.skip_figure8 else figure8_comparison()
     if rows:
-        convergence_plot(rows, out / "convergence.png")
-    (out / "results.json").write_text(json.dumps({"algorithm": DEFAULT_ALGORITHM, "budget": BUDGET, "tuning": rows, "figure8": figure8}, indent=2) + "\n")
+        convergence_plot(rows, out / "tuning-convergence.png")
+    (out / "tuning-results.json").write_text(json.dumps({"algorithm": DEFAULT_ALGORITHM, "budget": BUDGET, "tuning": rows, "figure8": figure8}, indent=2) + "\n")
     print(markdown(rows, figure8))
     return 0
 
