@@ -327,6 +327,12 @@ class Simulation:
                 self._cycle_due = True
         return self.divergence is None
 
+    def advance_cycle(self) -> bool:
+        """Step to the start of the next stroke cycle (whatever its tempo); False if it diverged."""
+        if self._cycle_due:
+            self._start_cycle()
+        return self.advance(self._steps_to_next_cycle())
+
     def _advance_chunk(self, nsteps: int, tow_speed: float) -> None:
         if self.target is not None:
             self.target_pos[:], self.target_vel[:] = self._target_state()

@@ -143,6 +143,14 @@ def test_the_identified_model_predicts_heading_on_held_out_runs(identified):
     assert model["coefficients"][0][yaw] > 10.0  # turning left more with more yaw_left weight
 
 
+def test_treading_waters_turn_is_predicted_too():
+    """Its period is not a whole number of steps: each cycle's weights must land on that cycle."""
+    model = identify(load_stroke(resolve_stroke("treading_water")), runs=16, cycles=4, seed=0)
+    assert model["r2"]["heading_change_deg"] >= 0.7
+    heading = model["coefficients"][0]
+    assert heading[model["features"].index("w_yaw_left")] > 0 > heading[model["features"].index("w_yaw_right")]
+
+
 def test_the_model_policy_steers_toward_a_target_on_the_left(identified, tmp_path):
     identified.per_cycle["policy"] = "model"
     path = tmp_path / "model.stroke.json"

@@ -58,14 +58,13 @@ def simulate_samples(stroke: Stroke, start_speed: float, cycles: int, seed: int)
     rng = np.random.default_rng(seed)
     sim = Simulation(stroke, fixed_weights={}, layers="basic")
     start_moving(sim, start_speed)
-    steps = int(round(stroke.period_s / sim.timestep))
     x, y = [], []
     speed = _speed(sim)
     state = sim.cycle_state()
     for cycle in range(SETTLE_CYCLES + cycles):
         w = _random_weights(rng)
         sim.fixed_weights = dict(zip(PERTURBATIONS, w))
-        if not sim.advance(steps):
+        if not sim.advance_cycle():  # whole cycles: the weights just set apply to this one
             raise RuntimeError(sim.divergence.message())
         next_speed = _speed(sim)
         next_state = sim.cycle_state()
