@@ -266,7 +266,10 @@ class Simulation:
         mujoco.mj_forward(self.model, self.data)
         com = self.data.subtree_com[root].copy()
         speed = float(np.linalg.norm(self.com_velocity()[:2]))
-        pitch, roll = last_cycle[:2] / max(last_cycle[2], 1.0)  # the means over the last cycle
+        if last_cycle[2]:
+            pitch, roll = last_cycle[:2] / last_cycle[2]  # the means over the last cycle
+        else:  # no last cycle yet: nothing to correct
+            pitch, roll = self.policy.calibration.reference["pitch_deg"], self.policy.calibration.reference["roll_deg"]
         target_pos, target_vel = self._target_state()
         ahead = target_pos + self.stroke.period_s * target_vel  # where the target will be when this cycle ends
         self.weights[:] = self.policy.weights(self.data.xmat[root], com, speed, ahead, pitch, roll, self.cycle_state())

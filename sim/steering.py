@@ -177,9 +177,11 @@ class CyclePolicy:
         toward the target's side (with the sine of the yaw error, faded the
         same way), so it leans sideways toward a target beside it as it turns.
         """
-        s = root_mat.reshape(3, 3) @ self.r0.T
-        local = s.T @ (target - com)
-        yaw_error = math.degrees(math.atan2(local[1], local[0]))
+        forward = (root_mat.reshape(3, 3) @ self.r0.T)[:, 0]
+        to_target = target - com
+        # seen from above, so that a rolled or pitched body still knows which way the target lies
+        yaw_error = math.degrees(math.atan2(to_target[1], to_target[0]) - math.atan2(forward[1], forward[0]))
+        yaw_error = (yaw_error + 180.0) % 360.0 - 180.0
         elevation = math.degrees(math.atan2(target[2] - com[2], max(math.hypot(*(target[:2] - com[:2])), ELEVATION_RANGE_M)))
         reference = self.calibration.reference
         facing = (math.cos(math.radians(yaw_error)) - TRAVEL_FACING_COS) / (1.0 - TRAVEL_FACING_COS)

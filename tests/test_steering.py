@@ -133,6 +133,15 @@ def test_an_upright_stroke_leans_sideways_toward_a_target_beside_it():
     assert prone.weights(initial_rotation(0.0).reshape(-1), np.zeros(3), 0.0, np.array((0.0, 5.0, 0.0)), 0.0, 0.0)[roll_left] == 0.0
 
 
+def test_a_rolled_swimmer_still_turns_toward_the_side_the_target_is_on():
+    table = {name: [[5.0, 10.0, 15.0, 20.0]] for name in PERTURBATIONS}
+    policy = CyclePolicy(Calibration([0.0], [0.25, 0.5, 0.75, 1.0], table, {"pitch_deg": 0.0, "roll_deg": 0.0}), initial_rotation(0.0))
+    c, s = np.cos(np.radians(120.0)), np.sin(np.radians(120.0))
+    rolled = np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])  # rolled past its side: its left points up and right
+    weights = policy.weights(rolled.reshape(-1), np.zeros(3), 0.0, np.array((0.0, -5.0, 0.0)), 0.0, 120.0)
+    assert weights[PERTURBATIONS.index("yaw_right")] == 1.0 and weights[PERTURBATIONS.index("yaw_left")] == 0.0
+
+
 @functools.lru_cache(maxsize=None)
 def _effect(stroke_name: str, sequence: str | None) -> dict:
     return _measure(load_stroke(resolve_stroke(stroke_name)), Run(sequence, 1.0, 0.0))
@@ -148,7 +157,8 @@ def test_each_sequence_turns_the_body_the_way_its_name_says(name, sequence):
 
 
 # ---------------------------------------------------------------- following
-@pytest.mark.parametrize("name, side", [("breaststroke", 5.0), ("front_crawl", 5.0), ("treading_water", 5.0), ("treading_water", -5.0)])
+# The crawl only to its left: it breathes to the left, and its right turn is not reliable (docs/strokes.md).
+@pytest.mark.parametrize("name, side", [("breaststroke", 5.0), ("breaststroke", -5.0), ("front_crawl", 5.0), ("treading_water", 5.0), ("treading_water", -5.0)])
 def test_a_calibrated_stroke_closes_on_a_target_to_its_side(name, side):
     sim = Simulation(load_stroke(resolve_stroke(name)), target=FixedTarget((0.0, side, -0.3)))
     sim.run(30.0)
