@@ -39,9 +39,11 @@ class Hud:
     tracking_error_m: float | None
 
     def line(self) -> str:
-        error = "-" if self.tracking_error_m is None else f"{self.tracking_error_m:.2f} m"
-        return (f"t {self.time_s:.1f} s  speed {self.speed_mps:.2f} m/s  depth {self.depth_m:.2f} m  "
-                f"cycle {self.cycle}  heading {self.heading_deg:.1f}°  tracking error {error}")  # fmt: skip
+        """Fields two spaces apart; a value and its unit never part when the line wraps."""
+        nb = "\u00a0"
+        error = "-" if self.tracking_error_m is None else f"{self.tracking_error_m:.2f}{nb}m"
+        return (f"t {self.time_s:.1f}{nb}s  speed {self.speed_mps:.2f}{nb}m/s  depth {self.depth_m:.2f}{nb}m  "
+                f"cycle {self.cycle}  heading {self.heading_deg:.1f}°  tracking error{nb}{error}")  # fmt: skip
 
 
 class Session:

@@ -185,7 +185,7 @@ class MainWindow(QMainWindow):
             self.on_divergence()
         self.view.refresh()
         notice = f"\n{self.session.notice}" if self.session.notice else ""
-        self.hud.setText(f"{self.session.hud().line()}  {self.fps:.0f} fps{notice}")
+        self.hud.setText(f"{self.session.hud().line()}  {self.fps:.0f}\u00a0fps{notice}")
         self.timeline.set_playhead(self.session.phase())
         self.plots.sample()
         self.frames += 1
