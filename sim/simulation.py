@@ -248,18 +248,21 @@ class Simulation:
         self._cycle_due = False
         last_cycle = self._cycle_attitude_sum
         self._cycle_attitude_sum = np.zeros(3)
-        self._mark_clock(self.phase, 1.0)
+        self._mark_clock(self.phase, self._choose_weights(last_cycle))
+
+    def _choose_weights(self, last_cycle: np.ndarray) -> float:
+        """Set this cycle's weights; return its tempo (1 unless the policy steers toward a target)."""
         if self.fixed_weights is not None:
             self.weights[:] = [self.fixed_weights.get(n, 0.0) for n in PERTURBATIONS]
-            return
+            return 1.0
         self.weights[:] = 0.0
         if self.layers == "basic":
-            return
+            return 1.0
         if self.policy_in_use == "fixed":
             self.weights[:] = [self.stroke.per_cycle["weights"].get(n, 0.0) for n in PERTURBATIONS]
-            return
+            return 1.0
         if self.target is None:
-            return
+            return 1.0
         if self.policy is None:
             raise NotCalibrated(f"stroke '{self.stroke.name}' has no calibration for the per-cycle layer; run `swimbench calibrate {self.stroke.name}`")
         root = self.body.body_ids[0]
@@ -269,11 +272,11 @@ class Simulation:
         if last_cycle[2]:
             pitch, roll = last_cycle[:2] / last_cycle[2]  # the means over the last cycle
         else:  # no last cycle yet: nothing to correct
-            pitch, roll = self.policy.calibration.reference["pitch_deg"], self.policy.calibration.reference["roll_deg"]
+            pitch, roll = self.policy.response.reference["pitch_deg"], self.policy.response.reference["roll_deg"]
         target_pos, target_vel = self._target_state()
         ahead = target_pos + self.stroke.period_s * target_vel  # where the target will be when this cycle ends
         self.weights[:] = self.policy.weights(self.data.xmat[root], com, speed, ahead, pitch, roll, self.cycle_state())
-        self._mark_clock(self.phase, self.policy.tempo(com, target_pos, target_vel, self.stroke.per_cycle["tempo_min"]))
+        return self.policy.tempo(com, target_pos, target_vel, self.stroke.per_cycle["tempo_min"])
 
     def cycle_state(self) -> np.ndarray:
         """The turning model's state (steering.MODEL_STATE) now; call once per cycle start."""

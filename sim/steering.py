@@ -157,7 +157,7 @@ class TurningModel:
 class CyclePolicy:
     """Chooses the six weights at each cycle start from where the target is."""
 
-    calibration: Calibration | TurningModel
+    response: Calibration | TurningModel  # the turn each weight gives: measured table or identified model
     r0: np.ndarray
     gain: float = 1.0
     travel_pitch_deg: float = 0.0  # the stroke file's per_cycle.travel_pitch_deg
@@ -183,7 +183,7 @@ class CyclePolicy:
         yaw_error = math.degrees(math.atan2(to_target[1], to_target[0]) - math.atan2(forward[1], forward[0]))
         yaw_error = (yaw_error + 180.0) % 360.0 - 180.0
         elevation = math.degrees(math.atan2(target[2] - com[2], max(math.hypot(*(target[:2] - com[:2])), ELEVATION_RANGE_M)))
-        reference = self.calibration.reference
+        reference = self.response.reference
         facing = (math.cos(math.radians(yaw_error)) - TRAVEL_FACING_COS) / (1.0 - TRAVEL_FACING_COS)
         fade = min(1.0, math.hypot(*(target[:2] - com[:2])) / TRAVEL_FADE_M)
         ahead = max(0.0, facing) * fade
@@ -196,7 +196,7 @@ class CyclePolicy:
         out = np.zeros(len(PERTURBATIONS))
         for i, name in enumerate(PERTURBATIONS):
             axis, sign = SEQUENCE_AXIS[name]
-            out[i] = self.calibration.weight_for(name, sign * wanted[axis], speed, state)
+            out[i] = self.response.weight_for(name, sign * wanted[axis], speed, state)
         return out
 
     def tempo(self, com: np.ndarray, target: np.ndarray, target_vel: np.ndarray, tempo_min: float) -> float:
@@ -209,7 +209,7 @@ class CyclePolicy:
         """
         if tempo_min >= 1.0:
             return 1.0
-        cruise = max(self.calibration.speeds_mps)
+        cruise = max(self.response.speeds_mps)
         gap = math.hypot(*(target[:2] - com[:2]))
         wanted = math.hypot(*target_vel[:2]) + (gap - FOLLOW_GAP_M) / CLOSE_IN_S
         return float(np.clip((max(wanted, 0.0) / cruise) ** (1.0 / SPEED_TEMPO_EXPONENT), tempo_min, 1.0))

@@ -15,7 +15,8 @@ import pytest
 from node_tools import node_dir
 from sim.body import DOF_NAMES, JOINTS, SEGMENTS
 from sim.stroke import load_stroke, resolve_stroke
-from workbench.export import Cancelled, FORMATS, export_stroke
+from sim.errors import Cancelled
+from workbench.export import FORMATS, export_stroke
 from workbench.export.csv import csv_header
 from workbench import cli
 

@@ -16,7 +16,7 @@ from .bvh import write_bvh
 from .csv import write_csv
 from .gltf import write_glb, write_gltf
 from .mjcf import write_mjcf
-from .motion import Cancelled, Motion, bake
+from .motion import Motion, bake
 
 FORMATS: dict[str, Callable[[Motion, Path], None]] = {
     "gltf": write_gltf,
@@ -28,7 +28,7 @@ FORMATS: dict[str, Callable[[Motion, Path], None]] = {
 SUFFIXES = {"gltf": ".gltf", "glb": ".glb", "bvh": ".bvh", "mjcf": ".xml", "csv": ".csv"}
 BAKE_SHARE = 0.9  # of the progress bar; writing the file is the rest
 
-__all__ = ["FORMATS", "SUFFIXES", "Cancelled", "Motion", "bake", "export_stroke"]
+__all__ = ["FORMATS", "SUFFIXES", "Motion", "bake", "export_stroke"]
 
 
 def export_stroke(

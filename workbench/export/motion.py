@@ -15,7 +15,7 @@ import mujoco
 import numpy as np
 
 from sim.body import DOF_NAMES, DOFS, JOINTS, SEGMENTS
-from sim.errors import SwimbenchError
+from sim.errors import Cancelled, SwimbenchError
 from sim.simulation import Simulation
 from sim.stroke import PERTURBATIONS, Stroke
 
@@ -24,10 +24,6 @@ from .euler import joint_angles_from_quats
 # World z up (ours) to y up (glTF, BVH viewers): x (heading) -> +Z, y (left) -> +X, z (up) -> +Y.
 Z_UP_TO_Y_UP = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]])
 MAX_FRAMES = 100_000
-
-
-class Cancelled(Exception):
-    """The user stopped a bake or an export before it finished."""
 
 
 @dataclass
@@ -131,7 +127,7 @@ def bake(
     step = 0
     for i, t in enumerate(times):
         if cancelled is not None and cancelled():
-            raise Cancelled()
+            raise Cancelled("export cancelled")
         if kinematic:
             qpos[i] = sim.data.qpos
             pose = stroke.desired_pose_deg(float(t), weights)

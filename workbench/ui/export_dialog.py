@@ -11,10 +11,10 @@ from PyQt5.QtWidgets import (
     QPushButton, QVBoxLayout, QWidget,
 )  # fmt: skip
 
-from sim.errors import SwimbenchError
+from sim.errors import Cancelled, SwimbenchError
 from sim.steering import parse_weights
 from sim.stroke import Stroke
-from workbench.export import FORMATS, SUFFIXES, Cancelled, export_stroke
+from workbench.export import FORMATS, SUFFIXES, export_stroke
 
 from .widgets import spin_box
 

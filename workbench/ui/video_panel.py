@@ -19,7 +19,7 @@ from PyQt5.QtWidgets import (
     QVBoxLayout, QWidget,
 )  # fmt: skip
 
-from sim.errors import SwimbenchError
+from sim.errors import Cancelled, SwimbenchError
 from workbench.scene import Camera, SceneRenderer
 from workbench.session import Session
 from workbench.video.compare import compare
@@ -31,10 +31,6 @@ from .widgets import spin_box
 
 TICK_MS = 40
 VIDEO_FILTER = "Video (*.mp4 *.avi *.mov *.mkv *.m4v *.webm);;All files (*)"
-
-
-class Cancelled(SwimbenchError):
-    pass
 
 
 class Worker(QThread):
