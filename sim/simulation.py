@@ -59,10 +59,10 @@ def _advance(
             ell_c, ell_s, vol, cl, cd, tstep, params, prims, xfrc, sub_frac, follow,
         )  # fmt: skip
         if rules[0] > 0.0 or rules[2] > 0.0:
-            steering.wanted_force(cvel, xpos, subtree_com, root, target, target_vel, wanted)
+            behind = steering.wanted_force(cvel, xpos, subtree_com, root, target, target_vel, wanted)
             for h in range(2):
                 fluid.relative_velocity(cvel, hand_body[h], subtree_com[root], xipos[hand_body[h]], params, prims, follow, hand_vel[h])
-            steering.continuous_rules(q_des, qpos, xmat, xaxis, hand_vel, wanted, rules, hand_body, pron_joint, pron_qpos, pron_dof, elbow_dof, palm, lower, upper)
+            steering.continuous_rules(q_des, qpos, xmat, xaxis, hand_vel, wanted, behind, rules, hand_body, pron_joint, pron_qpos, pron_dof, elbow_dof, palm, lower, upper)
         control.pd_torques(qpos, q_des, kind, qadr, vadr, first, kp, tmax, axis, qfrc)
         step2(mptr, dptr)
         for i in range(qvel.shape[0]):
@@ -227,12 +227,13 @@ class Simulation:
                 qpos[a : a + 4] = control.ball_target(pd.axis, pose, d)
 
     def rule_params(self) -> np.ndarray:
-        """[palm on, strength, reach on, strength]: the continuous layer steers toward a target."""
+        """[palm on, strength, reach on, strength, palm brake, reach brake]: the continuous layer steers toward a target."""
         on = self.layers == "full" and self.target is not None
         palm, reach = (self.stroke.rules[r] for r in steering.RULES)
         return np.array([
             float(on and "palm" in self.rules and palm["enabled"]), palm["strength"],
             float(on and "reach" in self.rules and reach["enabled"]), reach["strength"],
+            palm["brake"], reach["brake"],
         ])  # fmt: skip
 
     def com_velocity(self) -> np.ndarray:

@@ -40,6 +40,7 @@ CLOSING_SPEED_SCALE = 0.2  # m/s of missing closing speed that makes the rules a
 ELEVATION_RANGE_M = 2.0  # a target nearer than this is aimed at as if this far: close by, its elevation angle is all noise
 FOLLOW_GAP_M = 1.0  # the per-cycle layer's tempo keeps the pelvis this far behind the target (the head is 0.6 m ahead of it)
 SPEED_TEMPO_EXPONENT = 1.5  # cruising speed ~ tempo ** 1.5 (breaststroke, 0.5 <= tempo <= 1)
+MOVING_SPEED = 0.2  # m/s: from this pelvis speed on, a target can lie behind the swimmer's motion
 MIN_HAND_SPEED = 0.1  # m/s: slower than this a hand's flow direction means little
 TRAVEL_FACING_COS = math.cos(math.radians(45.0))  # the travel lean starts once the target is within 45 deg of ahead
 TRAVEL_FADE_M = 1.0  # the travel lean fades out within this horizontal distance of the target
@@ -266,11 +267,12 @@ class HandTables:
 @numba.njit(cache=True, nogil=True)
 def wanted_force(cvel, xpos, subtree_com, root, target, target_vel, out):
     """The force the swimmer wants: toward the target, scaled by how much more
-    closing speed it needs (+1 push on, -1 brake).
+    closing speed it needs (+1 push on, -1 brake).  Returns how far the target
+    lies behind the swimmer's motion (0 ahead or at rest .. 1 straight behind).
 
     It wants to close the gap in CLOSE_IN_S; faster than that, less force is
     wanted and the rules hold back, so a swimmer quicker than its target does
-    not overshoot.
+    not overshoot.  Toward a target behind, the wanted force is a brake.
     """
     vx, vy, vz = fluid.point_velocity(cvel, root, subtree_com[root], xpos[root])
     dist = 0.0
@@ -280,11 +282,14 @@ def wanted_force(cvel, xpos, subtree_com, root, target, target_vel, out):
     dist = math.sqrt(dist)
     if dist < 1e-9:
         out[:] = 0.0
-        return
+        return 0.0
     out /= dist
     closing = (vx - target_vel[0]) * out[0] + (vy - target_vel[1]) * out[1] + (vz - target_vel[2]) * out[2]
     want = min(1.0, max(-1.0, (dist / CLOSE_IN_S - closing) / CLOSING_SPEED_SCALE))
+    speed = math.sqrt(vx * vx + vy * vy + vz * vz)
+    ahead = (vx * out[0] + vy * out[1] + vz * out[2]) / speed if speed > 1e-9 else 1.0  # cosine
     out *= want
+    return min(1.0, speed / MOVING_SPEED) * (1.0 - max(0.0, ahead))
 
 
 @numba.njit(cache=True, nogil=True)
@@ -297,15 +302,17 @@ def _signed_angle(n, u, a):
 
 
 @numba.njit(cache=True, nogil=True)
-def continuous_rules(q_des, qpos, xmat, xaxis, hand_vel_rel, wanted, rules, hands_body, pron_joint, pron_qpos, pron_dof, elbow_dof, palm, lower, upper):
+def continuous_rules(q_des, qpos, xmat, xaxis, hand_vel_rel, wanted, behind, rules, hands_body, pron_joint, pron_qpos, pron_dof, elbow_dof, palm, lower, upper):
     """Palm orientation and arm reach (paper 4.4) from each hand's flow.
 
-    `wanted` is the force the swimmer wants (`wanted_force`: a direction
-    scaled by -1..1).  A hand whose drag would give it (its flow-relative
-    velocity points against it) pushes harder: the palm turns to face its flow
-    and the elbow opens; a hand whose drag would oppose it slices (palm
-    edge-on) and tucks in.  rules = [palm on, palm strength, reach on, reach
-    strength]; hand_vel_rel is (2, 3).
+    `wanted` is the force the swimmer wants and `behind` how far its target
+    lies behind the swimmer's motion (`wanted_force`).  A hand whose drag would
+    give it (its flow-relative velocity points against it) pushes harder: the
+    palm turns to face its flow and the elbow opens; a hand whose drag would
+    oppose it slices (palm edge-on) and tucks in.  Toward a target behind,
+    each rule keeps only its `brake` share of that.  rules = [palm on, palm
+    strength, reach on, reach strength, palm brake, reach brake];
+    hand_vel_rel is (2, 3).
     """
     n = np.empty(3)
     u = np.empty(3)
@@ -318,9 +325,11 @@ def continuous_rules(q_des, qpos, xmat, xaxis, hand_vel_rel, wanted, rules, hand
         helps = -(vx * wanted[0] + vy * wanted[1] + vz * wanted[2])  # -1..1
         if rules[2] > 0.0:
             e = elbow_dof[h]
-            q_des[e] = min(upper[e], max(lower[e], q_des[e] - rules[3] * helps * REACH_RANGE_RAD))
+            reach = helps * (1.0 - (1.0 - rules[5]) * behind)
+            q_des[e] = min(upper[e], max(lower[e], q_des[e] - rules[3] * reach * REACH_RANGE_RAD))
         if rules[0] <= 0.0:
             continue
+        helps *= 1.0 - (1.0 - rules[4]) * behind
         a = xaxis[pron_joint[h]]
         b = hands_body[h]
         for r in range(3):

@@ -189,7 +189,7 @@ def mirror_dof_name(name: str) -> str:
 
 def default_rules() -> dict[str, dict[str, Any]]:
     """The continuous-layer rules, both on at full strength."""
-    return {rule: {"enabled": True, "strength": 1.0} for rule in RULES}
+    return {rule: {"enabled": True, "strength": 1.0, "brake": 1.0} for rule in RULES}
 
 
 def default_per_cycle() -> dict[str, Any]:
@@ -478,7 +478,7 @@ def _read_v1(check: _Checker, d: dict) -> Stroke:
     rules = default_rules()
     for rule, value in check.fields(d.get("rules", {}), "rules", (), RULES).items():
         at = f"rules.{rule}"
-        check.fields(value, at, (), ("enabled", "strength"))
+        check.fields(value, at, (), ("enabled", "strength", "brake"))
         if "enabled" in value:
             rules[rule]["enabled"] = check.boolean(value["enabled"], f"{at}.enabled")
         if "strength" in value:
@@ -487,6 +487,12 @@ def _read_v1(check: _Checker, d: dict) -> Stroke:
                 check.fail(f"{at}.strength", f"expected a strength >= 0, got {_got(value['strength'])}",
                            "0 removes the rule's effect, 1 is the default")
             rules[rule]["strength"] = strength
+        if "brake" in value:
+            brake = check.number(value["brake"], f"{at}.brake")
+            if not 0.0 <= brake <= 1.0:
+                check.fail(f"{at}.brake", f"expected a share between 0 and 1, got {_got(value['brake'])}",
+                           "1 (the default) brakes fully toward a target behind the swimmer, 0 not at all")
+            rules[rule]["brake"] = brake
 
     calibration = d.get("calibration")
     if calibration is not None and not isinstance(calibration, dict):
@@ -589,7 +595,7 @@ def stroke_to_dict(stroke: Stroke) -> dict:
         "initial": dict(_ordered(stroke.initial, ("pitch_deg", "depth_m"))),
         "basic": _track_set_to_dict(stroke.basic),
         "perturbations": {p: _track_set_to_dict(t) for p, t in _ordered(stroke.perturbations, PERTURBATIONS)},
-        "rules": {r: dict(_ordered(v, ("enabled", "strength"))) for r, v in _ordered(stroke.rules, RULES)},
+        "rules": {r: dict(_ordered(v, ("enabled", "strength", "brake"))) for r, v in _ordered(stroke.rules, RULES)},
         "calibration": copy.deepcopy(stroke.calibration),
         **({"per_cycle": copy.deepcopy(stroke.per_cycle)} if stroke.per_cycle != default_per_cycle() else {}),
         "metadata": copy.deepcopy(stroke.metadata),
@@ -805,6 +811,9 @@ def stroke_schema() -> dict:
                 "properties": {
                     "enabled": {"type": "boolean", "default": True},
                     "strength": {"type": "number", "minimum": 0, "default": 1.0},
+                    "brake": {"type": "number", "minimum": 0, "maximum": 1, "default": 1.0,
+                              "description": "The share of the rule kept toward a target behind the swimmer's motion, "
+                                             "where it brakes: 0 leaves turning round to the per-cycle layer."},
                 },
             },
         },

@@ -7,6 +7,8 @@ import pytest
 
 from sim.errors import SwimbenchError
 from sim.fluid import FluidParams
+from sim.metrics import orientation_deg, tracking_error
+from sim import steering
 from sim.simulation import Simulation
 from sim.steering import Calibration, CyclePolicy, initial_rotation, parse_rules, parse_weights
 from sim.stroke import PERTURBATIONS, load_stroke, resolve_stroke, shipped_strokes
@@ -157,12 +159,41 @@ def test_each_sequence_turns_the_body_the_way_its_name_says(name, sequence):
 
 
 # ---------------------------------------------------------------- following
-# The crawl only to its left: it breathes to the left, and its right turn is not reliable (docs/strokes.md).
-@pytest.mark.parametrize("name, side", [("breaststroke", 5.0), ("breaststroke", -5.0), ("front_crawl", 5.0), ("treading_water", 5.0), ("treading_water", -5.0)])
+@pytest.mark.parametrize("name", shipped_strokes())
+@pytest.mark.parametrize("side", [5.0, -5.0])
 def test_a_calibrated_stroke_closes_on_a_target_to_its_side(name, side):
     sim = Simulation(load_stroke(resolve_stroke(name)), target=FixedTarget((0.0, side, -0.3)))
     sim.run(30.0)
     assert sim.metrics()["tracking_error_final_m"] < 2.5
+
+
+def _roll_deg(sim: Simulation) -> np.ndarray:
+    return orientation_deg(sim.record().root_mat, sim.r0)[2]
+
+
+@pytest.mark.parametrize("weight", [0.5, 1.0])
+def test_the_crawl_turns_as_far_either_way_and_stays_upright(weight):
+    # its yaw_right acts half a cycle after the per-cycle layer switches it on; with a 25 deg
+    # trunk bend that rolled the swimmer over and over at weight 0.5 (docs/strokes.md)
+    turns = {}
+    for sequence in ("yaw_left", "yaw_right"):
+        sim = Simulation(load_stroke(resolve_stroke("front_crawl")), fixed_weights={sequence: weight})
+        sim.run(15.0)
+        turns[sequence] = np.diff(sim.metrics()["heading_deg"])[3:].mean()
+        assert np.abs(_roll_deg(sim)).max() < 90.0, f"{sequence} = {weight} rolled the crawl over"
+    left, right = turns["yaw_left"], -turns["yaw_right"]
+    assert left > 15.0 * weight and right > 15.0 * weight
+    assert abs(right - left) <= 0.2 * left
+
+
+@pytest.mark.parametrize("side", [1.0, -1.0])
+def test_the_crawl_turns_round_to_a_target_behind_it_without_rolling_over(side):
+    # braking toward it with one arm out in front rolled the crawl over (rules.*.brake is 0)
+    sim = Simulation(load_stroke(resolve_stroke("front_crawl")), target=FixedTarget((-3.5, side * 3.5, -0.3)))
+    record = sim.run(20.0)
+    error = tracking_error(record)
+    assert error[record.time < 15.0].min() < 1.5
+    assert np.abs(_roll_deg(sim)).max() < 90.0
 
 
 def test_the_breaststroke_tracks_a_figure_eight():
@@ -220,6 +251,17 @@ def _cross_current(layers: str) -> float:
 
 def test_in_a_cross_current_the_basic_stroke_drifts_and_the_per_cycle_layer_holds_on():
     assert _cross_current("basic") > 1.3 * _cross_current("cycle")
+
+
+@pytest.mark.parametrize("target_x, behind", [(5.0, 0.0), (-5.0, 1.0)])
+def test_the_wanted_force_says_how_far_behind_the_swimmer_its_target_lies(target_x, behind):
+    cvel = np.zeros((1, 6))
+    cvel[0, 3] = 1.0  # swimming along +x at 1 m/s
+    xpos = np.zeros((1, 3))
+    wanted = np.zeros(3)
+    got = steering.wanted_force(cvel, xpos, xpos, 0, np.array([target_x, 0.0, 0.0]), np.zeros(3), wanted)
+    assert got == pytest.approx(behind)
+    assert np.sign(wanted[0]) == np.sign(target_x)  # toward the target: behind, that is a brake
 
 
 def test_in_a_cross_current_the_continuous_layer_tracks_closest():

@@ -42,7 +42,7 @@ def full_stroke() -> Stroke:
     stroke.basic["knee_r_flex"] = Track([Key(0.25, 1e-7, "linear"), Key(0.75, 120.0, "smooth")], cyclic=False)
     stroke.basic["lumbar_flex"] = Track([])
     stroke.perturbations["yaw_left"]["thorax_twist"] = Track([Key(0.5, 15.0, "smooth")])
-    stroke.rules["palm"] = {"enabled": False, "strength": 0.25}
+    stroke.rules["palm"] = {"enabled": False, "strength": 0.25, "brake": 0.5}
     stroke.calibration = {"gains": [[1.0, 0.0], [0.5, 2.0]], "model": "linear", "ok": True, "none": None}
     stroke.initial = {"pitch_deg": 90.0, "depth_m": 0.35}
     stroke.per_cycle.update(tempo_min=0.75, travel_pitch_deg=-12.5)
@@ -85,7 +85,7 @@ def test_minimal_document_takes_defaults():
     assert stroke == Stroke(name="bare", period_s=2.0,
                             basic=TrackSet(elbow_l_flex=Track([Key(0.0, 5.0, "step")], cyclic=True)))
     assert set(stroke.perturbations) == set(PERTURBATIONS)
-    assert stroke.rules == {"palm": {"enabled": True, "strength": 1.0}, "reach": {"enabled": True, "strength": 1.0}}
+    assert stroke.rules == {"palm": {"enabled": True, "strength": 1.0, "brake": 1.0}, "reach": {"enabled": True, "strength": 1.0, "brake": 1.0}}
     assert stroke.initial == {"pitch_deg": 0.0, "depth_m": 0.1}
     assert stroke.per_cycle["policy"] == "calibration" and stroke.per_cycle["tempo_min"] == 1.0 and stroke.per_cycle["travel_pitch_deg"] == 0.0
     assert stroke.calibration is None and stroke.metadata == {} and stroke.description == ""
@@ -231,6 +231,8 @@ BAD_INPUTS = {
                        ["rules.reach.enabled: expected true or false, got 1"]),
     "negative strength": (edit(set_in(lambda d: d["rules"]["reach"], "strength", -1)),
                           ["rules.reach.strength: expected a strength >= 0, got -1"]),
+    "brake above 1": (edit(set_in(lambda d: d["rules"]["palm"], "brake", 1.5)),
+                      ["rules.palm.brake: expected a share between 0 and 1, got 1.5"]),
     "track set not object": (edit(set_in(top, "basic", [])), ["basic: expected an object, got an array"]),
     "initial typo": (edit(set_in(lambda d: d["initial"], "depth", 1.0)), ["initial.depth: unknown field", "'depth_m'"]),
     "initial null": (edit(set_in(lambda d: d["initial"], "pitch_deg", None)),
