@@ -150,7 +150,7 @@ def test_a_new_stroke_is_calibrated_in_the_app_as_one_undoable_edit(window, qtbo
 def test_a_cancelled_calibration_changes_nothing(window, qtbot):
     window.document.stroke.calibration = None
     job = window.calibrate_stroke()
-    job.requestInterruption()
+    job.cancel()
     qtbot.waitUntil(job.isFinished, timeout=60000)
     QApplication.processEvents()  # deliver whatever the job sent before it stopped
     assert window.document.stroke.calibration is None

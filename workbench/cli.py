@@ -165,7 +165,7 @@ def cmd_calibrate(args) -> dict:
             "turn_at_weight_1_deg": {name: [row[-1] for row in rows] for name, rows in table.items()}}  # fmt: skip
 
 
-def _new_path(out: str | None, source) -> "Path":
+def _new_path(out: str | None, source):
     """Where a command that derives a stroke writes it: never silently over an existing file."""
     from pathlib import Path
 

@@ -2,48 +2,23 @@
 
 from __future__ import annotations
 
-import threading
 from pathlib import Path
 
-from PyQt5.QtCore import QThread, pyqtSignal
+from PyQt5.QtCore import pyqtSignal
 from PyQt5.QtWidgets import (
     QCheckBox, QComboBox, QDialog, QDialogButtonBox, QFileDialog, QFormLayout, QHBoxLayout, QLabel, QLineEdit, QProgressBar,
     QPushButton, QVBoxLayout, QWidget,
 )  # fmt: skip
 
-from sim.errors import Cancelled, SwimbenchError
+from sim.errors import SwimbenchError
 from sim.steering import parse_weights
 from sim.stroke import Stroke
 from workbench.export import FORMATS, SUFFIXES, export_stroke
 
+from .jobs import Job
 from .widgets import spin_box
 
 FORMAT_LABELS = {"gltf": "glTF 2.0 (.gltf)", "glb": "glTF 2.0 binary (.glb)", "bvh": "BVH (.bvh)", "mjcf": "MuJoCo MJCF (.xml)", "csv": "CSV (.csv)"}
-
-
-class ExportWorker(QThread):
-    """Bakes and writes one export; the dialog hears its progress in per cent and how it ended."""
-
-    progressed = pyqtSignal(int)
-    succeeded = pyqtSignal(str)
-    failed = pyqtSignal(str)
-    stopped = pyqtSignal()
-
-    def __init__(self, stroke: Stroke, options: dict, parent=None) -> None:
-        super().__init__(parent)
-        self.stroke = stroke
-        self.options = options
-        self.cancel_requested = threading.Event()
-
-    def run(self) -> None:
-        try:
-            export_stroke(self.stroke, **self.options, progress=lambda f: self.progressed.emit(int(100 * f)), cancelled=self.cancel_requested.is_set)
-        except Cancelled:
-            self.stopped.emit()
-        except SwimbenchError as e:
-            self.failed.emit(str(e))
-        else:
-            self.succeeded.emit(str(self.options["out"]))
 
 
 class ExportDialog(QDialog):
@@ -57,7 +32,7 @@ class ExportDialog(QDialog):
         super().__init__(parent)
         self.setWindowTitle(f"Export {stroke.name}")
         self.stroke = stroke
-        self.worker: ExportWorker | None = None
+        self.worker: Job | None = None
         self.format_box = QComboBox()
         for name in FORMATS:
             self.format_box.addItem(FORMAT_LABELS[name], name)
@@ -132,8 +107,14 @@ class ExportDialog(QDialog):
         except SwimbenchError as e:
             self._failed(str(e))
             return
-        self.worker = ExportWorker(self.stroke, options, self)
-        self.worker.progressed.connect(self.progress.setValue)
+        stroke = self.stroke
+
+        def export(progress, cancel) -> str:
+            export_stroke(stroke, **options, progress=lambda fraction: progress(int(100 * fraction)), cancelled=cancel.is_set)
+            return str(options["out"])
+
+        self.worker = Job(export, self)
+        self.worker.progressed.connect(lambda values: self.progress.setValue(*values))
         self.worker.succeeded.connect(self._succeeded)
         self.worker.failed.connect(self._failed)
         self.worker.stopped.connect(self._stopped)
@@ -146,7 +127,7 @@ class ExportDialog(QDialog):
 
     def cancel(self) -> None:
         if self.worker is not None:
-            self.worker.cancel_requested.set()
+            self.worker.cancel()
 
     def _worker_done(self) -> None:
         self.worker = None
@@ -169,6 +150,6 @@ class ExportDialog(QDialog):
     def reject(self) -> None:
         """Closing stops a running export first."""
         if self.worker is not None:
-            self.worker.cancel_requested.set()
+            self.worker.cancel()
             self.worker.wait()
         super().reject()

@@ -229,7 +229,7 @@ class MainWindow(QMainWindow):
         """The calibration sweep on a worker thread; its result is one undoable edit."""
         document, stroke = self.document, self.document.stroke.copy()
         job = start_job(self, "Calibrating the per-cycle layer: weight against turn at three speeds...",
-                        lambda progress, cancelled: calibrate(stroke, progress=progress, cancelled=cancelled))  # fmt: skip
+                        lambda progress, cancel: calibrate(stroke, progress=progress, cancelled=cancel.is_set))  # fmt: skip
 
         def calibrated(calibration: dict) -> None:
             if self.document is document:  # not if another stroke was opened meanwhile

@@ -3,11 +3,9 @@ progress bar, cancel and a live convergence plot; the result applied as one undo
 
 from __future__ import annotations
 
-import threading
-
 from matplotlib.backends.backend_qtagg import FigureCanvasQTAgg
 from matplotlib.figure import Figure
-from PyQt5.QtCore import QThread, QTimer, pyqtSignal
+from PyQt5.QtCore import QTimer
 from PyQt5.QtWidgets import QComboBox, QFormLayout, QHBoxLayout, QLabel, QLineEdit, QProgressBar, QPushButton, QSpinBox, QUndoStack, QVBoxLayout, QWidget
 
 from sim.errors import SwimbenchError
@@ -15,33 +13,11 @@ from workbench.document import Document, ReplaceStroke
 from workbench.goals import resolve_goals
 from workbench.tuning import ALGORITHMS, DEFAULT_ALGORITHM, Tuner
 
+from .jobs import Job
 from .timeline import DocumentCommand
 
 DEFAULT_GOALS = "yaw_left=30,pitch_drift=3,roll_drift=3"
 REDRAW_MS = 250  # the plot redraws at most this often, however fast evaluations come
-
-
-class TuningWorker(QThread):
-    """Runs a Tuner on a copy of the stroke; progress and the result come back as signals."""
-
-    progressed = pyqtSignal(int, int, float)  # evaluations done, budget, best score so far
-    done = pyqtSignal(object)  # the fitted Tuner
-    failed = pyqtSignal(str)
-
-    def __init__(self, tuner_args: dict, stroke, goals, parent=None) -> None:
-        super().__init__(parent)
-        self.cancel_event = threading.Event()
-        self.tuner = Tuner(**tuner_args, progress=self.progressed.emit, cancel=self.cancel_event)
-        self.stroke, self.goals = stroke.copy(), goals
-
-    def run(self) -> None:
-        try:
-            self.done.emit(self.tuner.fit(self.stroke, self.goals))
-        except (SwimbenchError, RuntimeError, ValueError) as e:
-            self.failed.emit(str(e))
-
-    def cancel(self) -> None:
-        self.cancel_event.set()
 
 
 class TuningPanel(QWidget):
@@ -50,7 +26,7 @@ class TuningPanel(QWidget):
     def __init__(self, document: Document, undo_stack: QUndoStack, parent=None) -> None:
         super().__init__(parent)
         self.document, self.undo_stack = document, undo_stack
-        self.worker: TuningWorker | None = None
+        self.worker: Job | None = None
         self.result: Tuner | None = None
         self.scores: list[float] = []
 
@@ -125,9 +101,10 @@ class TuningPanel(QWidget):
         self.progress.setRange(0, self.budget.value())
         self.progress.setValue(0)
         args = {"algorithm": self.algorithm.currentText(), "budget": self.budget.value(), "seed": self.seed.value()}
-        self.worker = TuningWorker(args, self.document.stroke, goals, self)
-        self.worker.progressed.connect(self.on_progress)
-        self.worker.done.connect(self.on_done)
+        stroke = self.document.stroke.copy()
+        self.worker = Job(lambda progress, cancel: Tuner(**args, progress=progress, cancel=cancel).fit(stroke, goals), self)
+        self.worker.progressed.connect(lambda values: self.on_progress(*values))  # evaluations done, budget, best score so far
+        self.worker.succeeded.connect(self.on_done)
         self.worker.failed.connect(self.on_failed)
         self.worker.finished.connect(self._on_thread_finished)
         self.run_button.setEnabled(False)

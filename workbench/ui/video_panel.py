@@ -12,7 +12,7 @@ import time
 import numpy as np
 from matplotlib.backends.backend_qtagg import FigureCanvasQTAgg
 from matplotlib.figure import Figure
-from PyQt5.QtCore import QPointF, QRectF, Qt, QThread, QTimer, pyqtSignal
+from PyQt5.QtCore import QPointF, QRectF, Qt, QTimer, pyqtSignal
 from PyQt5.QtGui import QColor, QImage, QPainter, QPainterPath, QPen
 from PyQt5.QtWidgets import (
     QCheckBox, QComboBox, QFileDialog, QHBoxLayout, QLabel, QMessageBox, QProgressBar, QSizePolicy, QSlider, QToolButton,
@@ -27,36 +27,11 @@ from workbench.video.player import SPEEDS, Player
 from workbench.video.render import SIDE_VIEW
 from workbench.video.tracking import save_csv
 
+from .jobs import Job
 from .widgets import spin_box
 
 TICK_MS = 40
 VIDEO_FILTER = "Video (*.mp4 *.avi *.mov *.mkv *.m4v *.webm);;All files (*)"
-
-
-class Worker(QThread):
-    """Runs `job(progress)` off the GUI thread; `progress(fraction, what)` reports and honours cancel."""
-
-    progressed = pyqtSignal(float, str)
-    succeeded = pyqtSignal(object)
-    failed = pyqtSignal(str)
-
-    def __init__(self, job, parent=None) -> None:
-        super().__init__(parent)
-        self.job = job
-        self.cancelled = False
-
-    def report(self, fraction: float, what: str) -> None:
-        if self.cancelled:
-            raise Cancelled("cancelled")
-        self.progressed.emit(fraction, what)
-
-    def run(self) -> None:
-        try:
-            result = self.job(self.report)
-        except SwimbenchError as e:
-            self.failed.emit(str(e))
-            return
-        self.succeeded.emit(result)
 
 
 def _qimage(rgb: np.ndarray) -> QImage:
@@ -174,7 +149,7 @@ class VideoPanel(QWidget):
         super().__init__(parent)
         self.session = session
         self.player = Player()
-        self.worker: Worker | None = None
+        self.worker: Job | None = None
         self.warn = lambda title, text: QMessageBox.warning(self, title, text)
         self.scene = SceneRenderer(session, 320, 240)  # the simulation from the side, as the comparison sees it
         self.scene.camera = Camera(**SIDE_VIEW)
@@ -330,10 +305,21 @@ class VideoPanel(QWidget):
         self.progress.setVisible(busy)
 
     def _start(self, job, on_success) -> None:
-        self.worker = Worker(job, self)
-        self.worker.progressed.connect(lambda fraction, what: (self.progress.setValue(int(100 * fraction)), self.status.setText(what)))
+        """Run `job(report)` on a worker thread; `report(fraction, what)` shows progress and stops a cancelled job."""
+
+        def work(progress, cancel):
+            def report(fraction: float, what: str) -> None:
+                if cancel.is_set():
+                    raise Cancelled("cancelled")
+                progress(fraction, what)
+
+            return job(report)
+
+        self.worker = Job(work, self)
+        self.worker.progressed.connect(lambda values: (self.progress.setValue(int(100 * values[0])), self.status.setText(values[1])))
         self.worker.succeeded.connect(on_success)
         self.worker.failed.connect(self._failed)
+        self.worker.stopped.connect(lambda: self.status.setText("cancelled"))
         self.worker.finished.connect(self._finished)
         self._busy(True)
         self._player_changed(self.player)
@@ -346,12 +332,11 @@ class VideoPanel(QWidget):
 
     def _failed(self, message: str) -> None:
         self.status.setText(message)
-        if message != "cancelled":
-            self.warn("The video analysis stopped", message)
+        self.warn("The video analysis stopped", message)
 
     def cancel(self) -> None:
         if self.worker is not None:
-            self.worker.cancelled = True
+            self.worker.cancel()
 
     def mark_point(self, x: float, y: float) -> None:
         if not self.track_box.isChecked() or self.worker is not None:
