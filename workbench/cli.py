@@ -7,6 +7,7 @@ import json
 import math
 import os
 import sys
+import threading
 import time
 
 # MuJoCo picks its GL backend when first imported: the workbench renders offscreen.
@@ -141,14 +142,31 @@ def cmd_drag(args) -> dict:
     return {"speeds_mps": speeds, "drag_n": drag, "narita_2017_n": [23.5 * v * v for v in speeds]}
 
 
+class _Progress:
+    """Progress of long work on stderr: one line redrawn on a terminal; in a log, a line at
+    every tenth of the work.  `done` is a fraction; `text` says how far it is."""
+
+    def __init__(self, command: str) -> None:
+        self.command = command
+        self.terminal = sys.stderr.isatty()
+        self.shown = None  # the last text on a terminal, the last tenth in a log
+        self.lock = threading.Lock()  # the tuner reports from its worker threads
+
+    def __call__(self, done: float, text: str) -> None:
+        with self.lock:
+            if self.terminal:
+                if text != self.shown:
+                    self.shown = text
+                    print(f"\rswimbench {self.command}: {text}", end="\n" if done >= 1.0 else "", file=sys.stderr, flush=True)
+            elif self.shown is None or int(10 * done) > self.shown:
+                self.shown = int(10 * done)
+                print(f"swimbench {self.command}: {text}", file=sys.stderr, flush=True)
+
+
 def _progress(command: str):
-    """A one-line progress counter on stderr for long work."""
-
-    def report(done: int, total: int) -> None:
-        end = "\n" if done == total else ""
-        print(f"\rswimbench {command}: {done}/{total} simulations", end=end, file=sys.stderr, flush=True)
-
-    return report
+    """report(done, total) for work counted in simulations."""
+    show = _Progress(command)
+    return lambda done, total: show(done / total, f"{done}/{total} simulations")
 
 
 def cmd_calibrate(args) -> dict:
@@ -183,10 +201,6 @@ def _new_path(out: str | None, source):
     return path
 
 
-def _tune_progress(done: int, total: int, best: float) -> None:
-    print(f"\rswimbench tune: {done}/{total} evaluations, best score {best:.3f}", end="", file=sys.stderr, flush=True)
-
-
 def cmd_tune(args) -> dict:
     from sim.stroke import load_stroke, resolve_stroke, save_stroke
     from workbench.goals import resolve_goals
@@ -196,9 +210,11 @@ def cmd_tune(args) -> dict:
     out = _new_path(args.out, source)
     goals = resolve_goals(args.goal, args.goals)
     stroke = load_stroke(source)
-    tuner = Tuner(args.algorithm, budget=args.budget, seed=args.seed, progress=None if args.quiet else _tune_progress).fit(stroke, goals)
-    if not args.quiet:
-        print(file=sys.stderr)
+    show = _Progress("tune")
+    progress = None if args.quiet else lambda done, total, best: show(done / total, f"{done}/{total} evaluations, best score {best:.3f}")
+    tuner = Tuner(args.algorithm, budget=args.budget, seed=args.seed, progress=progress).fit(stroke, goals)
+    if show.terminal and not args.quiet and tuner.evaluations_ < tuner.budget:
+        print(file=sys.stderr)  # end the redrawn line the budget did not fill
     if tuner.interrupted_:
         print(f"swimbench tune: interrupted; writing the best of {tuner.evaluations_} evaluations", file=sys.stderr)
     save_stroke(tuner.tuned_stroke(), out)
@@ -316,16 +332,9 @@ def cmd_bench(args) -> dict:
 
 
 def _fraction_progress(command: str):
-    """A one-line percentage on stderr for work that reports a fraction done."""
-    shown = [-1]
-
-    def report(fraction: float) -> None:
-        percent = int(100 * fraction)
-        if percent != shown[0]:
-            shown[0] = percent
-            print(f"\rswimbench {command}: {percent}%", end="\n" if percent >= 100 else "", file=sys.stderr, flush=True)
-
-    return report
+    """report(fraction) for work that reports a fraction done."""
+    show = _Progress(command)
+    return lambda fraction: show(fraction, f"{int(100 * fraction)}%")
 
 
 EXPORT_FORMATS = ("gltf", "glb", "bvh", "mjcf", "csv")  # workbench.export.FORMATS, named here to keep --help quick
