@@ -6,6 +6,7 @@ import sys
 
 import pytest
 
+from sim.stroke import load_stroke, resolve_stroke, save_stroke
 from workbench.cli import main
 
 
@@ -50,6 +51,7 @@ def test_simulate_writes_its_metrics(tmp_path, capsys):
         (["simulate", "breaststroke", "--layers", "all"], ["--layers", "basic"]),
         (["calibrate", "no_such_stroke"], ["no_such_stroke"]),
         (["reproduce", "fig99", "--out", "x"], ["fig99", "fig7"]),
+        (["steering", "breaststroke", "--distances", "0"], ["--distances", "positive"]),
     ],
 )
 def test_bad_input_gets_one_line(args, words):
@@ -78,3 +80,22 @@ def test_malformed_and_unknown_field_files(tmp_path):
     bad.write_text(json.dumps(stroke))
     result = run("simulate", str(bad))
     assert result.returncode != 0 and "colour" in result.stderr and len(result.stderr.strip().splitlines()) == 1
+
+
+def test_steering_swims_to_targets_on_both_sides_and_plots_the_paths(tmp_path, capsys):
+    plot = tmp_path / "steering.png"
+    assert main(["steering", "breaststroke", "--distances", "4", "--bearings", "90", "--seconds", "20", "--plot", str(plot), "--json", "-"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert [r["bearing_deg"] for r in result["runs"]] == [90.0, -90.0]
+    for side in ("left", "right"):
+        assert result["summary"][side]["reached"] == 1 and result["summary"][side]["rolled_over"] == 0
+    assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_steering_an_uncalibrated_stroke_says_how_to_calibrate_it(tmp_path):
+    stroke = load_stroke(resolve_stroke("breaststroke"))
+    stroke.calibration = None
+    path = tmp_path / "new.stroke.json"
+    save_stroke(stroke, path)
+    result = run("steering", str(path), "--distances", "4", "--bearings", "90", "--seconds", "3")
+    assert result.returncode == 2 and "swimbench calibrate" in result.stderr and "Traceback" not in result.stderr

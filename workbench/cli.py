@@ -231,6 +231,17 @@ def cmd_tune(args) -> dict:
     }
 
 
+def cmd_steering(args) -> dict:
+    from sim.stroke import load_stroke, resolve_stroke
+    from workbench.steering_check import check_steering, plot, summary
+
+    stroke = load_stroke(resolve_stroke(args.stroke))
+    runs = check_steering(stroke, args.distances, args.bearings, args.seconds, progress=_progress("steering"))
+    if args.plot:
+        plot(runs, stroke.name, args.seconds, args.plot)
+    return {"stroke": stroke.name, "summary": summary(runs), "runs": [r.to_dict() for r in runs], "plot": args.plot}
+
+
 def cmd_identify(args) -> dict:
     from sim.stroke import load_stroke, resolve_stroke, save_stroke
     from workbench.identification import equations, identify
@@ -429,6 +440,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--use", action="store_true", help="also make the model the stroke's per-cycle policy")
     p.add_argument("--json", metavar="PATH", default="-")
     p.set_defaults(run=cmd_identify)
+
+    p = sub.add_parser("steering", help="swim from rest to fixed targets all around: does the stroke steer every way?")
+    p.add_argument("stroke", metavar="STROKE")
+    p.add_argument("--distances", type=_number_list, default=[4.0, 6.0], metavar="D1,D2,...", help="metres (default 4,6)")
+    p.add_argument("--bearings", type=_number_list, default=[30.0, 60.0, 90.0, 120.0, 150.0], metavar="B1,B2,...",
+                   help="degrees off ahead, each on both sides (default 30,60,90,120,150)")  # fmt: skip
+    p.add_argument("--seconds", type=_positive, default=30.0, help="each swim's length (default 30)")
+    p.add_argument("--plot", metavar="PNG", help="the paths from above, each to its target")
+    p.add_argument("--json", metavar="PATH", default="-")
+    p.set_defaults(run=cmd_steering)
 
     p = sub.add_parser("reproduce", help="reproduce the paper's experiments as DIR/figN.png and figN.json")
     p.add_argument("figures", nargs="*", metavar="FIG", help="fig7 fig11 fig13 fig14 fig15 fig16 (default: all)")

@@ -1,0 +1,119 @@
+"""Does a stroke steer every way?  It swims from rest toward fixed targets all around it,
+and each run says how close it came, how close it ended and whether it rolled over.
+
+A stroke can turn well one way and not the other: the front crawl's right turn once
+rolled it over (docs/strokes.md).  This is the check that found it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from sim.errors import SwimbenchError  # noqa: E402
+from sim.metrics import orientation_deg, tracking_error  # noqa: E402
+from sim.simulation import Simulation  # noqa: E402
+from sim.stroke import Stroke  # noqa: E402
+from sim.targets import FixedTarget  # noqa: E402
+
+from .runs import run_batch  # noqa: E402
+
+DISTANCES_M = (4.0, 6.0)
+BEARINGS_DEG = (30.0, 60.0, 90.0, 120.0, 150.0)  # each on both sides
+SECONDS = 30.0
+TARGET_DEPTH_M = 0.3
+REACHED_M = 1.5  # a target counts as reached once the head comes this close
+ROLLED_OVER_DEG = 150.0
+
+
+@dataclass(frozen=True)
+class TargetRun:
+    """One swim toward a fixed target: bearing positive to the swimmer's left."""
+
+    bearing_deg: float
+    distance_m: float
+    final_error_m: float
+    closest_m: float
+    reached_s: float | None  # when the head first came within REACHED_M
+    max_roll_deg: float
+    path_xy: np.ndarray  # (N, 2) pelvis from above
+
+    @property
+    def target_xy(self) -> tuple[float, float]:
+        b = math.radians(self.bearing_deg)
+        return self.distance_m * math.cos(b), self.distance_m * math.sin(b)
+
+    @property
+    def rolled_over(self) -> bool:
+        return self.max_roll_deg > ROLLED_OVER_DEG
+
+    def to_dict(self) -> dict:
+        return {"bearing_deg": self.bearing_deg, "distance_m": self.distance_m, "final_error_m": round(self.final_error_m, 3),
+                "closest_m": round(self.closest_m, 3), "reached_s": None if self.reached_s is None else round(self.reached_s, 2),
+                "max_roll_deg": round(self.max_roll_deg, 1), "rolled_over": self.rolled_over}  # fmt: skip
+
+
+def _swim(stroke: Stroke, bearing_deg: float, distance_m: float, seconds: float) -> TargetRun:
+    b = math.radians(bearing_deg)
+    sim = Simulation(stroke, target=FixedTarget((distance_m * math.cos(b), distance_m * math.sin(b), -TARGET_DEPTH_M)))
+    record = sim.run(seconds)
+    error = tracking_error(record)
+    near = np.flatnonzero(error < REACHED_M)
+    roll = orientation_deg(record.root_mat, sim.r0)[2]
+    return TargetRun(bearing_deg, distance_m, float(error[-1]), float(error.min()), float(record.time[near[0]]) if len(near) else None,
+                     float(np.abs(roll).max()), record.qpos[:, :2].copy())  # fmt: skip
+
+
+def check_steering(stroke: Stroke, distances=DISTANCES_M, bearings=BEARINGS_DEG, seconds: float = SECONDS,
+                   workers: int | None = None, progress=None) -> list[TargetRun]:  # fmt: skip
+    """Swim toward a target at each distance and at each bearing on both sides, on every core."""
+    if not distances or not bearings or min(distances) <= 0:
+        raise SwimbenchError("steering check: expected at least one distance > 0 m and one bearing")
+    places = [(side * b, d) for d in distances for side in (1.0, -1.0) for b in bearings]
+    return run_batch(lambda place: _swim(stroke, place[0], place[1], seconds), places, workers, progress)
+
+
+def summary(runs: list[TargetRun]) -> dict:
+    """The headline numbers, per side (left: positive bearings) and overall."""
+    out = {}
+    for side, chosen in (("left", [r for r in runs if r.bearing_deg > 0]), ("right", [r for r in runs if r.bearing_deg < 0]), ("all", runs)):
+        if not chosen:
+            continue
+        final = np.array([r.final_error_m for r in chosen])
+        out[side] = {"targets": len(chosen), "reached": sum(r.reached_s is not None for r in chosen),
+                     "rolled_over": sum(r.rolled_over for r in chosen), "final_error_mean_m": round(float(final.mean()), 3),
+                     "final_error_max_m": round(float(final.max()), 3), "closest_max_m": round(max(r.closest_m for r in chosen), 3)}  # fmt: skip
+    return out
+
+
+def plot(runs: list[TargetRun], stroke_name: str, seconds: float, path) -> None:
+    """The pelvis paths from above, one panel per distance, each path in its target's colour."""
+    distances = sorted({r.distance_m for r in runs})
+    fig, axes = plt.subplots(1, len(distances), figsize=(5.5 * len(distances), 5.8), dpi=100, squeeze=False)
+    for ax, distance in zip(axes[0], distances):
+        chosen = sorted((r for r in runs if r.distance_m == distance), key=lambda r: r.bearing_deg)
+        for run, colour in zip(chosen, plt.cm.tab10(np.arange(len(chosen)) % 10)):
+            ax.plot(run.path_xy[:, 0], run.path_xy[:, 1], ":" if run.rolled_over else "-", color=colour, lw=1.0)
+            reached = run.reached_s is not None
+            ax.plot(*run.target_xy, "o" if reached else "x", color=colour, ms=8, mew=2, mfc="none")
+        ax.plot(0, 0, "k>", ms=9)
+        s = summary(chosen)["all"]
+        ax.set_title(f"targets {distance:g} m away: {s['reached']}/{s['targets']} reached, {s['rolled_over']} rolled over,\n"
+                     f"final error mean {s['final_error_mean_m']:.1f} m, max {s['final_error_max_m']:.1f} m", fontsize=9)  # fmt: skip
+        ax.set(xlabel="x (m)", ylabel="y (m), the swimmer's left", aspect="equal")
+        ax.grid(alpha=0.3)
+    axes[0, 0].plot([], [], "k>", label="start, heading +x")
+    axes[0, 0].plot([], [], "o", color="gray", mfc="none", label=f"target reached (within {REACHED_M:g} m)")
+    axes[0, 0].plot([], [], "x", color="gray", label="target missed")
+    axes[0, 0].plot([], [], ":", color="gray", label="rolled over")
+    axes[0, 0].legend(fontsize=8, loc="lower left")
+    fig.suptitle(f"{stroke_name}: {seconds:g} s from rest toward each fixed target", fontsize=10)
+    fig.tight_layout(rect=(0, 0, 1, 0.95))
+    fig.savefig(path)
+    plt.close(fig)
