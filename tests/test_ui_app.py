@@ -155,3 +155,37 @@ def test_a_cancelled_calibration_changes_nothing(window, qtbot):
     QApplication.processEvents()  # deliver whatever the job sent before it stopped
     assert window.document.stroke.calibration is None
     assert window.undo_stack.count() == 0
+
+
+def test_the_steering_check_shows_the_paths_and_each_sides_numbers(window, qtbot):
+    window.check_steering(distances=(4.0,), bearings=(90.0,), seconds=15.0)
+    qtbot.waitUntil(lambda: window.steering_dialog is not None, timeout=120000)
+    text = window.steering_dialog.summary.text()
+    assert "left: 1/1 targets reached, 0 rolled over" in text and "right: 1/1 targets reached, 0 rolled over" in text
+    assert len(window.steering_dialog.canvas.figure.axes) == 1
+    assert window.undo_stack.count() == 0  # a check changes nothing
+
+
+def test_a_cancelled_steering_check_shows_nothing(window, qtbot):
+    job = window.check_steering(distances=(4.0, 6.0), bearings=(30.0, 60.0, 90.0), seconds=30.0)
+    job.cancel()
+    qtbot.waitUntil(job.isFinished, timeout=60000)
+    QApplication.processEvents()
+    assert window.steering_dialog is None and window.questions == []
+
+
+def test_the_angle_plot_draws_the_actual_angle_over_the_desired_one(window):
+    # past 180 deg of flexion the breaststroke's shoulder angle wraps to -180: a plot window
+    # starting there drew the whole actual trace a turn (360 deg) below the desired one
+    window.timer.stop()
+    window.plots.dof.setCurrentText("shoulder_l_flex")
+    sim = window.session.sim
+    offsets = []
+    while sim.time < 48.0:
+        sim.advance(50)  # 0.1 s, a frame's sample at a time
+        window.plots.sample()
+        if sim.time > 11.0 and round(sim.time * 10) % 30 == 0:
+            window.plots.redraw()
+            actual, desired = window.plots.lines["actual"].get_ydata(), window.plots.lines["desired"].get_ydata()
+            offsets.append(abs(np.mean(actual) - np.mean(desired)))
+    assert len(offsets) > 10 and max(offsets) < 45.0, [round(o) for o in offsets]

@@ -10,19 +10,17 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import matplotlib
+import numpy as np
+from matplotlib import colormaps
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+from sim.errors import Cancelled, SwimbenchError
+from sim.metrics import orientation_deg, tracking_error
+from sim.simulation import Simulation
+from sim.stroke import Stroke
+from sim.targets import FixedTarget
 
-from sim.errors import SwimbenchError  # noqa: E402
-from sim.metrics import orientation_deg, tracking_error  # noqa: E402
-from sim.simulation import Simulation  # noqa: E402
-from sim.stroke import Stroke  # noqa: E402
-from sim.targets import FixedTarget  # noqa: E402
-
-from .runs import run_batch  # noqa: E402
+from .runs import run_batch
 
 DISTANCES_M = (4.0, 6.0)
 BEARINGS_DEG = (30.0, 60.0, 90.0, 120.0, 150.0)  # each on both sides
@@ -71,12 +69,22 @@ def _swim(stroke: Stroke, bearing_deg: float, distance_m: float, seconds: float)
 
 
 def check_steering(stroke: Stroke, distances=DISTANCES_M, bearings=BEARINGS_DEG, seconds: float = SECONDS,
-                   workers: int | None = None, progress=None) -> list[TargetRun]:  # fmt: skip
-    """Swim toward a target at each distance and at each bearing on both sides, on every core."""
+                   workers: int | None = None, progress=None, cancelled=None) -> list[TargetRun]:  # fmt: skip
+    """Swim toward a target at each distance and at each bearing on both sides, on every core.
+
+    progress(done, total) counts the swims; once `cancelled()` turns true, the swims not yet
+    started are dropped and Cancelled is raised.
+    """
     if not distances or not bearings or min(distances) <= 0:
         raise SwimbenchError("steering check: expected at least one distance > 0 m and one bearing")
     places = [(side * b, d) for d in distances for side in (1.0, -1.0) for b in bearings]
-    return run_batch(lambda place: _swim(stroke, place[0], place[1], seconds), places, workers, progress)
+
+    def swim(place: tuple[float, float]) -> TargetRun:
+        if cancelled is not None and cancelled():
+            raise Cancelled("steering check cancelled")
+        return _swim(stroke, place[0], place[1], seconds)
+
+    return run_batch(swim, places, workers, progress)
 
 
 def summary(runs: list[TargetRun]) -> dict:
@@ -92,28 +100,33 @@ def summary(runs: list[TargetRun]) -> dict:
     return out
 
 
-def plot(runs: list[TargetRun], stroke_name: str, seconds: float, path) -> None:
+def figure(runs: list[TargetRun], stroke_name: str, seconds: float) -> Figure:
     """The pelvis paths from above, one panel per distance, each path in its target's colour."""
     distances = sorted({r.distance_m for r in runs})
-    fig, axes = plt.subplots(1, len(distances), figsize=(5.5 * len(distances), 5.8), dpi=100, squeeze=False)
-    for ax, distance in zip(axes[0], distances):
+    fig = Figure(figsize=(5.5 * len(distances), 5.8), dpi=100, layout="constrained")  # it stays laid out when a window resizes it
+    axes = fig.subplots(1, len(distances), squeeze=False)[0]
+    tab10 = colormaps["tab10"]
+    for ax, distance in zip(axes, distances):
         chosen = sorted((r for r in runs if r.distance_m == distance), key=lambda r: r.bearing_deg)
-        for run, colour in zip(chosen, plt.cm.tab10(np.arange(len(chosen)) % 10)):
+        for k, run in enumerate(chosen):
+            colour = tab10(k % 10)
             ax.plot(run.path_xy[:, 0], run.path_xy[:, 1], ":" if run.rolled_over else "-", color=colour, lw=1.0)
-            reached = run.reached_s is not None
-            ax.plot(*run.target_xy, "o" if reached else "x", color=colour, ms=8, mew=2, mfc="none")
+            ax.plot(*run.target_xy, "o" if run.reached_s is not None else "x", color=colour, ms=8, mew=2, mfc="none")
         ax.plot(0, 0, "k>", ms=9)
         s = summary(chosen)["all"]
         ax.set_title(f"targets {distance:g} m away: {s['reached']}/{s['targets']} reached, {s['rolled_over']} rolled over,\n"
                      f"final error mean {s['final_error_mean_m']:.1f} m, max {s['final_error_max_m']:.1f} m", fontsize=9)  # fmt: skip
         ax.set(xlabel="x (m)", ylabel="y (m), the swimmer's left", aspect="equal")
         ax.grid(alpha=0.3)
-    axes[0, 0].plot([], [], "k>", label="start, heading +x")
-    axes[0, 0].plot([], [], "o", color="gray", mfc="none", label=f"target reached (within {REACHED_M:g} m)")
-    axes[0, 0].plot([], [], "x", color="gray", label="target missed")
-    axes[0, 0].plot([], [], ":", color="gray", label="rolled over")
-    axes[0, 0].legend(fontsize=8, loc="lower left")
+    axes[0].plot([], [], "k>", label="start, heading +x")
+    axes[0].plot([], [], "o", color="gray", mfc="none", label=f"target reached (within {REACHED_M:g} m)")
+    axes[0].plot([], [], "x", color="gray", label="target missed")
+    axes[0].plot([], [], ":", color="gray", label="rolled over")
+    axes[0].legend(fontsize=8, loc="lower left")
     fig.suptitle(f"{stroke_name}: {seconds:g} s from rest toward each fixed target", fontsize=10)
-    fig.tight_layout(rect=(0, 0, 1, 0.95))
-    fig.savefig(path)
-    plt.close(fig)
+    return fig
+
+
+def plot(runs: list[TargetRun], stroke_name: str, seconds: float, path) -> None:
+    """The figure, written as an image."""
+    figure(runs, stroke_name, seconds).savefig(path)

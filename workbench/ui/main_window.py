@@ -21,11 +21,13 @@ from sim.targets import FigureEightTarget, FixedTarget, LineTarget, parse_target
 from workbench.calibration import calibrate
 from workbench.document import Document, SetCalibration
 from workbench.session import SPEEDS, Session
+from workbench.steering_check import BEARINGS_DEG, DISTANCES_M, SECONDS, check_steering
 
 from .export_dialog import ExportDialog
 from .panels import ControlPanel, EnvironmentPanel, PlotsPanel
 from .jobs import Job, start_job
 from .sim_view import SimulationView
+from .steering_dialog import SteeringDialog
 from .timeline import DocumentCommand, TimelineEditor
 from .video_panel import VideoPanel
 from .tuning_panel import TuningPanel
@@ -58,6 +60,7 @@ class MainWindow(QMainWindow):
         self.settings = QSettings("swimbench", "workbench")
         self.frames = 0
         self.job: Job | None = None  # the long work running, if any
+        self.steering_dialog: SteeringDialog | None = None  # the last steering check
         self._last_tick = time.perf_counter()
         self.fps = 0.0
 
@@ -149,6 +152,7 @@ class MainWindow(QMainWindow):
         stroke = self.menuBar().addMenu("&Stroke")
         self._action(stroke, "&Calibrate the per-cycle layer...", self.calibrate_stroke)
         self._action(stroke, "&Tune...", lambda: (self.tuning_dock.show(), self.tuning_dock.raise_()))
+        self._action(stroke, "Check &steering...", lambda: self.check_steering())  # not the triggered signal's checked flag
 
         bar = QToolBar("Simulation", self)
         bar.setObjectName("simulation")
@@ -237,6 +241,22 @@ class MainWindow(QMainWindow):
 
         job.succeeded.connect(calibrated)
         job.failed.connect(lambda message: self.ask("Calibration failed", message, QMessageBox.Ok))
+        self.job = job
+        return job
+
+    def check_steering(self, distances=DISTANCES_M, bearings=BEARINGS_DEG, seconds: float = SECONDS) -> Job:
+        """Swim the open stroke toward fixed targets all around it; show the paths when done."""
+        stroke = self.document.stroke.copy()
+        count = 2 * len(distances) * len(bearings)
+        job = start_job(self, f"Swimming toward {count} fixed targets, {seconds:g} s each...",
+                        lambda progress, cancel: check_steering(stroke, distances, bearings, seconds, progress=progress, cancelled=cancel.is_set))  # fmt: skip
+
+        def checked(runs) -> None:
+            self.steering_dialog = SteeringDialog(runs, stroke.name, seconds, self)
+            self.steering_dialog.show()
+
+        job.succeeded.connect(checked)
+        job.failed.connect(lambda message: self.ask("Steering check failed", message, QMessageBox.Ok))
         self.job = job
         return job
 
@@ -333,7 +353,7 @@ class MainWindow(QMainWindow):
         if self.maybe_save():
             autosave_path().unlink(missing_ok=True)
             if self.job is not None:
-                self.job.requestInterruption()
+                self.job.cancel()
                 self.job.wait()
             self.timer.stop()
             self.video_panel.close_panel()

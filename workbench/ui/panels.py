@@ -157,6 +157,8 @@ class PlotsPanel(QWidget):
         recent = record.time > record.time[-1] - self.WINDOW_S
         t = record.time[recent]
         angle = np.degrees(np.unwrap(dof_angles(sim.model, record.qpos[recent])[:, DOF_NAMES.index(self.dof.currentText())]))
+        if self.desired:  # unwrapped from wherever the window starts, a flexion past 180 deg can sit a whole turn off
+            angle += 360.0 * round((np.mean([v for _, v in self.desired]) - angle.mean()) / 360.0)
         self.lines["actual"].set_data(t, angle)
         self.lines["desired"].set_data(*(zip(*self.desired) if self.desired else ([], [])))
         self.lines["pelvis"].set_data(record.qpos[:, 0], record.qpos[:, 1])
