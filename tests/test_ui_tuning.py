@@ -37,7 +37,7 @@ def test_tuning_runs_off_the_gui_thread_and_applies_as_one_undo_step(panel, qtbo
     assert ticks, "the GUI thread's timer never ran while tuning"
     result = panel.result
     assert result is not None and not result.interrupted_
-    assert panel.progress.value() == result.evaluations_ <= 6
+    assert panel.progress.value() == panel.progress.maximum() == result.evaluations_ <= 6
     assert "done" in panel.status.text() and "yaw_left" in panel.status.text()
     assert len(panel.axes.lines) == 1 and len(panel.axes.lines[0].get_xdata()) == result.evaluations_
     qtbot.mouseClick(panel.apply_button, Qt.LeftButton)

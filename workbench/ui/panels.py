@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.backends.backend_qtagg import FigureCanvasQTAgg
 from matplotlib.figure import Figure
-from PyQt5.QtWidgets import QCheckBox, QComboBox, QDoubleSpinBox, QFormLayout, QHBoxLayout, QLabel, QVBoxLayout, QWidget
+from PyQt5.QtWidgets import QCheckBox, QComboBox, QDoubleSpinBox, QFormLayout, QHBoxLayout, QLabel, QProgressBar, QVBoxLayout, QWidget
 
 from sim.body import DOF_NAMES, SEGMENT_NAMES
 from sim.control import dof_angles
@@ -62,12 +62,12 @@ class EnvironmentPanel(QWidget):
 
 
 class ControlPanel(QWidget):
-    """Which layers and rules steer, and the weights the per-cycle layer chose."""
+    """Which layers and rules steer, and, as bars, the weights and tempo the per-cycle layer chose."""
 
     def __init__(self, session: Session, parent=None) -> None:
         super().__init__(parent)
         self.session = session
-        layout = QVBoxLayout(self)
+        form = QFormLayout(self)
         self.layers = QComboBox()
         self.layers.addItems(LAYERS)
         self.layers.setCurrentText(session.sim.layers)
@@ -77,13 +77,18 @@ class ControlPanel(QWidget):
             box.setChecked(rule in session.sim.rules)
             box.toggled.connect(self.apply)
         self.layers.currentTextChanged.connect(self.apply)
-        self.weights = QLabel()
-        layout.addWidget(QLabel("layers"))
-        layout.addWidget(self.layers)
-        layout.addWidget(self.palm)
-        layout.addWidget(self.reach)
-        layout.addWidget(QLabel("per-cycle weights and tempo"))
-        layout.addWidget(self.weights)
+        form.addRow("layers", self.layers)
+        form.addRow("rules", self.palm)
+        form.addRow("", self.reach)
+        heading = QLabel("this cycle's weights and tempo")
+        heading.setToolTip("chosen by the per-cycle layer at the start of each stroke cycle")
+        form.addRow(heading)
+        self.bars: dict[str, QProgressBar] = {}
+        for name in (*PERTURBATIONS, "tempo"):
+            bar = QProgressBar()
+            bar.setRange(0, 100)
+            self.bars[name] = bar
+            form.addRow(name, bar)
         self.show_weights()
 
     def apply(self) -> None:
@@ -92,8 +97,10 @@ class ControlPanel(QWidget):
 
     def show_weights(self) -> None:
         sim = self.session.sim
-        lines = [f"{name:11s} {value:5.2f}" for name, value in zip(PERTURBATIONS, sim.weights)]
-        self.weights.setText("\n".join(lines + [f"{'tempo':11s} {sim.tempo:5.2f}"]))
+        for name, value in (*zip(PERTURBATIONS, sim.weights), ("tempo", sim.tempo)):
+            bar = self.bars[name]
+            bar.setValue(int(round(100 * min(max(value, 0.0), 1.0))))
+            bar.setFormat(f"{value:.2f}")
 
 
 class PlotsPanel(QWidget):

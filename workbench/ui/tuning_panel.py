@@ -134,6 +134,9 @@ class TuningPanel(QWidget):
 
     def on_done(self, tuner: Tuner) -> None:
         self.result = tuner
+        if not tuner.interrupted_:  # a run that met its goals early is done too: a full bar
+            self.progress.setRange(0, max(tuner.evaluations_, 1))
+            self.progress.setValue(tuner.evaluations_)
         achieved = ", ".join(f"{name} {v['achieved']}" + (f" (want {v['wanted']})" if "wanted" in v else f" (limit {v['limit']})") for name, v in tuner.achieved_.items())
         state = "cancelled; best so far" if tuner.interrupted_ else "done"
         self.status.setText(f"{state}: {tuner.evaluations_} evaluations in {tuner.wall_seconds_:.1f} s, score {tuner.best_score_:.3g}. {achieved}")
