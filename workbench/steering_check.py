@@ -2,7 +2,7 @@
 and each run says how close it came, how close it ended and whether it rolled over.
 
 A stroke can turn well one way and not the other: the front crawl's right turn once
-rolled it over (docs/strokes.md).  This is the check that found it.
+rolled it over (docs/strokes.md), which this check shows at once.
 """
 
 from __future__ import annotations
@@ -44,8 +44,7 @@ class TargetRun:
 
     @property
     def target_xy(self) -> tuple[float, float]:
-        b = math.radians(self.bearing_deg)
-        return self.distance_m * math.cos(b), self.distance_m * math.sin(b)
+        return _place(self.bearing_deg, self.distance_m)
 
     @property
     def rolled_over(self) -> bool:
@@ -57,9 +56,13 @@ class TargetRun:
                 "max_roll_deg": round(self.max_roll_deg, 1), "rolled_over": self.rolled_over}  # fmt: skip
 
 
-def _swim(stroke: Stroke, bearing_deg: float, distance_m: float, seconds: float) -> TargetRun:
+def _place(bearing_deg: float, distance_m: float) -> tuple[float, float]:
     b = math.radians(bearing_deg)
-    sim = Simulation(stroke, target=FixedTarget((distance_m * math.cos(b), distance_m * math.sin(b), -TARGET_DEPTH_M)))
+    return distance_m * math.cos(b), distance_m * math.sin(b)
+
+
+def _swim(stroke: Stroke, bearing_deg: float, distance_m: float, seconds: float) -> TargetRun:
+    sim = Simulation(stroke, target=FixedTarget((*_place(bearing_deg, distance_m), -TARGET_DEPTH_M)))
     record = sim.run(seconds)
     error = tracking_error(record)
     near = np.flatnonzero(error < REACHED_M)
