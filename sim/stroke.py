@@ -789,7 +789,8 @@ def stroke_schema() -> dict:
             "turningModel": {
                 "type": "object",
                 "description": "Identified per-cycle model (swimbench identify): outputs = coefficients @ f, "
-                               "f[k] = prod_j inputs[j] ** powers[k][j]. Inputs are the speed (m/s) and the six weights, "
+                               "f[k] = prod_j inputs[j] ** powers[k][j]. Inputs are the speed (m/s), the six weights and "
+                               "the swimmer's state at the cycle start (pitch, roll and the last cycle's changes, deg), "
                                "outputs the change of heading, pitch and roll over a cycle (deg) and the speed after it.",
                 "required": list(MODEL_FIELDS),
                 "additionalProperties": False,
