@@ -12,11 +12,11 @@ positive for yaw_left and for yaw_right turning right).
 from __future__ import annotations
 
 import math
+import threading
 from dataclasses import dataclass
 
 import numpy as np
 
-from sim.errors import Cancelled
 from sim.steering import SEQUENCE_AXIS, Calibration
 from sim.stroke import PERTURBATIONS, Stroke
 
@@ -43,26 +43,25 @@ def _measure(stroke: Stroke, run: Run) -> dict:
     return {"heading": m.change("heading"), "pitch": m.mean_pitch_deg, "roll": m.mean_roll_deg, "speed": m.speed_mps}
 
 
-def calibrate(stroke: Stroke, typical_speed: float | None = None, workers: int | None = None, progress=None, cancelled=None) -> dict:
+def calibrate(stroke: Stroke, typical_speed: float | None = None, workers: int | None = None, progress=None,
+              cancel: threading.Event | None = None) -> dict:  # fmt: skip
     """Run the sweep and return the stroke's calibration (a JSON-ready dict).
 
     `typical_speed` is the stroke's cruising speed (measured from a run of the
-    basic stroke when not given); the sweep starts the swimmer at 0, half and
-    all of it.  Runs go on `workers` threads (default: every core).  When
-    `cancelled()` turns true, the runs not yet started are dropped and
-    Cancelled is raised.
+    basic stroke from rest when not given); the sweep starts the swimmer at 0,
+    half and all of it.  Runs go on `workers` threads (default: every core).
+    Once `cancel` is set, the runs not yet started are dropped and Cancelled
+    is raised.
     """
+    results = {}
     if typical_speed is None:
-        typical_speed = _measure(stroke, Run(None, 0.0, 0.0))["speed"]
+        from_rest = Run(None, 0.0, 0.0)  # also the sweep's unperturbed run at speed 0
+        results[from_rest] = _measure(stroke, from_rest)
+        typical_speed = results[from_rest]["speed"]
     speeds = [f * typical_speed for f in SPEED_FRACTIONS]
     runs = [Run(None, 0.0, v) for v in speeds] + [Run(name, w, v) for name in PERTURBATIONS for v in speeds for w in WEIGHTS]
-
-    def work(run: Run) -> dict:
-        if cancelled is not None and cancelled():
-            raise Cancelled("calibration cancelled")
-        return _measure(stroke, run)
-
-    results = dict(zip(runs, run_batch(work, runs, workers, progress)))
+    to_run = [r for r in runs if r not in results]
+    results.update(zip(to_run, run_batch(lambda run: _measure(stroke, run), to_run, workers, progress, cancel)))
     base = {v: results[Run(None, 0.0, v)] for v in speeds}
     turn = {}
     for name in PERTURBATIONS:

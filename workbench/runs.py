@@ -16,6 +16,7 @@ from typing import Callable, Iterable, TypeVar
 
 import numpy as np
 
+from sim.errors import Cancelled
 from sim.metrics import cycle_starts, orientation_deg
 from sim.simulation import Simulation
 from sim.stroke import Stroke
@@ -28,8 +29,9 @@ def run_batch(work: Callable[[T], R], items: Iterable[T], workers: int | None = 
               cancel: threading.Event | None = None) -> list[R]:  # fmt: skip
     """`work` over `items` on `workers` threads (default: every core), results in order.
 
-    On Ctrl-C, `cancel` is set before waiting for the running work, which
-    should watch it and return early.
+    Once `cancel` is set, items not yet started raise Cancelled instead of
+    running.  On Ctrl-C it is set before waiting for the running work, which
+    may watch it too and return early.
     """
     items = list(items)
     lock = threading.Lock()
@@ -37,6 +39,8 @@ def run_batch(work: Callable[[T], R], items: Iterable[T], workers: int | None = 
 
     def one(item: T) -> R:
         nonlocal done
+        if cancel is not None and cancel.is_set():
+            raise Cancelled("cancelled")
         result = work(item)
         with lock:
             done += 1

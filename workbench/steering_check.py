@@ -8,13 +8,14 @@ rolled it over (docs/strokes.md), which this check shows at once.
 from __future__ import annotations
 
 import math
+import threading
 from dataclasses import dataclass
 
 import numpy as np
 from matplotlib import colormaps
 from matplotlib.figure import Figure
 
-from sim.errors import Cancelled, SwimbenchError
+from sim.errors import SwimbenchError
 from sim.metrics import orientation_deg, tracking_error
 from sim.simulation import Simulation
 from sim.stroke import Stroke
@@ -72,22 +73,16 @@ def _swim(stroke: Stroke, bearing_deg: float, distance_m: float, seconds: float)
 
 
 def check_steering(stroke: Stroke, distances=DISTANCES_M, bearings=BEARINGS_DEG, seconds: float = SECONDS,
-                   workers: int | None = None, progress=None, cancelled=None) -> list[TargetRun]:  # fmt: skip
+                   workers: int | None = None, progress=None, cancel: threading.Event | None = None) -> list[TargetRun]:  # fmt: skip
     """Swim toward a target at each distance and at each bearing on both sides, on every core.
 
-    progress(done, total) counts the swims; once `cancelled()` turns true, the swims not yet
-    started are dropped and Cancelled is raised.
+    progress(done, total) counts the swims; once `cancel` is set, the swims not yet started
+    are dropped and Cancelled is raised.
     """
     if not distances or not bearings or min(distances) <= 0:
         raise SwimbenchError("steering check: expected at least one distance > 0 m and one bearing")
     places = [(side * b, d) for d in distances for side in (1.0, -1.0) for b in bearings]
-
-    def swim(place: tuple[float, float]) -> TargetRun:
-        if cancelled is not None and cancelled():
-            raise Cancelled("steering check cancelled")
-        return _swim(stroke, place[0], place[1], seconds)
-
-    return run_batch(swim, places, workers, progress)
+    return run_batch(lambda place: _swim(stroke, place[0], place[1], seconds), places, workers, progress, cancel)
 
 
 def summary(runs: list[TargetRun]) -> dict:

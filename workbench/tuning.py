@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 import nlopt
 import numpy as np
 
-from sim.errors import SwimbenchError
+from sim.errors import Cancelled, SwimbenchError
 from sim.steering import SEQUENCE_AXIS, Calibration
 from sim.stroke import PERIOD_MAX_S, PERIOD_MIN_S, PERTURBATIONS, Stroke, wrap_phase
 
@@ -258,8 +258,8 @@ class Tuner:
         instances = [_Instance(i, starts[i], self.seed + i, self.budget // n + (i < self.budget % n)) for i in range(n)]
         try:
             run_batch(self._optimise, instances, n, cancel=self.cancel)
-        except KeyboardInterrupt:
-            pass  # run_batch has set `cancel` and waited for the instances
+        except (KeyboardInterrupt, Cancelled):
+            pass  # `cancel` is set, and run_batch has waited for the instances
         self.interrupted_ = self.cancel.is_set()
         self._finish(instances, time.perf_counter() - start_time)
         return self

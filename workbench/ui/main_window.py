@@ -233,7 +233,7 @@ class MainWindow(QMainWindow):
         """The calibration sweep on a worker thread; its result is one undoable edit."""
         document, stroke = self.document, self.document.stroke.copy()
         job = start_job(self, "Calibrating the per-cycle layer: weight against turn at three speeds...",
-                        lambda progress, cancel: calibrate(stroke, progress=progress, cancelled=cancel.is_set))  # fmt: skip
+                        lambda progress, cancel: calibrate(stroke, progress=progress, cancel=cancel))  # fmt: skip
 
         def calibrated(calibration: dict) -> None:
             if self.document is document:  # not if another stroke was opened meanwhile
@@ -249,7 +249,7 @@ class MainWindow(QMainWindow):
         stroke = self.document.stroke.copy()
         count = 2 * len(distances) * len(bearings)
         job = start_job(self, f"Swimming toward {count} fixed targets, {seconds:g} s each...",
-                        lambda progress, cancel: check_steering(stroke, distances, bearings, seconds, progress=progress, cancelled=cancel.is_set))  # fmt: skip
+                        lambda progress, cancel: check_steering(stroke, distances, bearings, seconds, progress=progress, cancel=cancel))  # fmt: skip
 
         def checked(runs) -> None:
             self.steering_dialog = SteeringDialog(runs, stroke.name, seconds, self)
