@@ -244,6 +244,11 @@ class Simulation:
         mujoco.mj_subtreeVel(self.model, self.data)
         return self.data.subtree_linvel[self.body.body_ids[0]].copy()
 
+    def horizontal_speed(self) -> float:
+        """The centre of mass's speed across the water, as the per-cycle layer reads it (kinematics brought up to date first)."""
+        mujoco.mj_forward(self.model, self.data)
+        return float(np.linalg.norm(self.com_velocity()[:2]))
+
     def _start_cycle(self) -> None:
         """The per-cycle layer: choose this cycle's weights and tempo."""
         self._cycle_due = False
@@ -266,10 +271,9 @@ class Simulation:
             return 1.0
         if self.policy is None:
             raise NotCalibrated(f"stroke '{self.stroke.name}' has no calibration for the per-cycle layer; run `swimbench calibrate {self.stroke.name}`")
+        speed = self.horizontal_speed()
         root = self.body.body_ids[0]
-        mujoco.mj_forward(self.model, self.data)
         com = self.data.subtree_com[root].copy()
-        speed = float(np.linalg.norm(self.com_velocity()[:2]))
         if last_cycle[2]:
             pitch, roll = last_cycle[:2] / last_cycle[2]  # the means over the last cycle
         else:  # no last cycle yet: nothing to correct

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import os
 import time
-from concurrent.futures import ThreadPoolExecutor
 
 import mujoco
 import numba
@@ -13,6 +12,7 @@ import numpy as np
 from sim import mujoco_c
 from sim.simulation import Simulation
 from sim.stroke import load_stroke, resolve_stroke
+from workbench.runs import run_batch
 
 @numba.njit(cache=True, nogil=True)
 def _replay(step, mptr, dptr, qfrc_seq, xfrc_seq, qfrc, xfrc):
@@ -85,8 +85,7 @@ def _batch_throughput(stroke: str, seconds: float, nsim: int = 8) -> dict:
     def run(workers: int) -> float:
         sims = [Simulation(s) for s in strokes]
         start = time.perf_counter()
-        with ThreadPoolExecutor(max_workers=workers) as pool:
-            list(pool.map(lambda sim: sim.run(seconds), sims))
+        run_batch(lambda sim: sim.run(seconds), sims, workers)
         return nsim * seconds / (time.perf_counter() - start)
 
     cores = os.cpu_count() or 1
@@ -94,19 +93,23 @@ def _batch_throughput(stroke: str, seconds: float, nsim: int = 8) -> dict:
     return {"batch_simulations": nsim, "batch_threads": cores, "batch_realtime_factor": all_cores, "batch_speedup": all_cores / one}
 
 
-def tuning_throughput(stroke: str = "breaststroke", goal: str = "yaw_left=30", budget: int = 24) -> dict:
-    """Tuning evaluations per wall second, one optimiser per core against one in all."""
+def tuning_throughput(stroke: str = "breaststroke", goal: str = "yaw_left=30", budget_per_core: int = 12) -> dict:
+    """Tuning evaluations per wall second, one optimiser per core against one in all.
+
+    The budget grows with the cores so the tuner runs one optimiser on each (it runs at most budget / 4).
+    """
     from workbench.goals import resolve_goals
     from workbench.tuning import DEFAULT_ALGORITHM, MEASURED_CYCLES, SETTLE_CYCLES, Tuner
 
     s = load_stroke(resolve_stroke(stroke))
     goals = resolve_goals(goal)
 
+    cores = os.cpu_count() or 1
+
     def rate(workers: int) -> float:
-        tuner = Tuner(DEFAULT_ALGORITHM, budget=budget, seed=0, workers=workers).fit(s, goals)
+        tuner = Tuner(DEFAULT_ALGORITHM, budget=budget_per_core * cores, seed=0, workers=workers).fit(s, goals)
         return tuner.evaluations_ / tuner.wall_seconds_
 
-    cores = os.cpu_count() or 1
     one, all_cores = rate(1), rate(cores)
     return {
         "tuning_stroke": stroke, "tuning_goal": goal, "tuning_cycles_per_evaluation": SETTLE_CYCLES + MEASURED_CYCLES,

@@ -15,7 +15,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 from sim.errors import SwimbenchError
 
-# Kept here so `--help` needs no nlopt import; workbench.tuning checks they agree.
+# Kept here so `--help` needs no nlopt import; tests/test_tuning.py checks they agree with workbench.tuning.
 TUNING_ALGORITHMS = ("sbplx", "cobyla", "bobyqa", "crs2", "esch", "isres")
 DEFAULT_TUNING_ALGORITHM = "crs2"
 
@@ -56,6 +56,16 @@ def _vector(text: str) -> tuple[float, float, float]:
     if len(parts) != 3:
         raise argparse.ArgumentTypeError(f"expected X,Y,Z (three numbers separated by commas), got {text!r}")
     return tuple(_number(p) for p in parts)  # type: ignore[return-value]
+
+
+def _whole(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected 1 or more, got {text!r}")
+    return value
 
 
 def _count(text: str) -> int:
@@ -150,17 +160,24 @@ class _Progress:
         self.command = command
         self.terminal = sys.stderr.isatty()
         self.shown = None  # the last text on a terminal, the last tenth in a log
+        self.open_line = False  # a redrawn line not yet ended
         self.lock = threading.Lock()  # the tuner reports from its worker threads
 
     def __call__(self, done: float, text: str) -> None:
         with self.lock:
             if self.terminal:
                 if text != self.shown:
-                    self.shown = text
-                    print(f"\rswimbench {self.command}: {text}", end="\n" if done >= 1.0 else "", file=sys.stderr, flush=True)
+                    self.shown, self.open_line = text, done < 1.0
+                    print(f"\rswimbench {self.command}: {text}", end="" if self.open_line else "\n", file=sys.stderr, flush=True)
             elif self.shown is None or int(10 * done) > self.shown:
                 self.shown = int(10 * done)
                 print(f"swimbench {self.command}: {text}", file=sys.stderr, flush=True)
+
+    def finish(self) -> None:
+        """End a redrawn line the work stopped short of (a tuner that met its goals early)."""
+        if self.open_line:
+            print(file=sys.stderr)
+            self.open_line = False
 
 
 def _progress(command: str):
@@ -183,14 +200,12 @@ def cmd_calibrate(args) -> dict:
             "turn_at_weight_1_deg": {name: [row[-1] for row in rows] for name, rows in table.items()}}  # fmt: skip
 
 
-def _new_path(out: str | None, source):
+def _new_path(out: str, source):
     """Where a command that derives a stroke writes it: never silently over an existing file."""
     from pathlib import Path
 
     from sim.stroke import SUFFIX
 
-    if out is None:
-        raise SwimbenchError("give --out PATH for the tuned stroke (it is never written over the input)")
     path = Path(out)
     if path.exists() and path.resolve() == Path(source).resolve():
         raise SwimbenchError(f"{out}: is the input stroke; choose another --out so the original stays as it was")
@@ -213,8 +228,7 @@ def cmd_tune(args) -> dict:
     show = _Progress("tune")
     progress = None if args.quiet else lambda done, total, best: show(done / total, f"{done}/{total} evaluations, best score {best:.3f}")
     tuner = Tuner(args.algorithm, budget=args.budget, seed=args.seed, progress=progress).fit(stroke, goals)
-    if show.terminal and not args.quiet and tuner.evaluations_ < tuner.budget:
-        print(file=sys.stderr)  # end the redrawn line the budget did not fill
+    show.finish()
     if tuner.interrupted_:
         print(f"swimbench tune: interrupted; writing the best of {tuner.evaluations_} evaluations", file=sys.stderr)
     save_stroke(tuner.tuned_stroke(), out)
@@ -373,16 +387,6 @@ def cmd_import(args) -> dict:
     save_stroke(stroke, args.out)
     return {"out": str(args.out), "stroke": stroke.name, "period_s": stroke.period_s, "tracks": len(stroke.basic),
             "keys": sum(len(t.keys) for t in stroke.basic.values())}  # fmt: skip
-
-
-def _whole(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected 1 or more, got {text!r}")
-    return value
 
 
 def build_parser() -> argparse.ArgumentParser:

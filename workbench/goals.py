@@ -24,6 +24,7 @@ from sim.stroke import PERIOD_MAX_S, PERIOD_MIN_S, PERTURBATIONS
 
 AXES = ("heading", "pitch", "roll")
 DRIFT_NAMES = {"yaw_drift": "heading", "pitch_drift": "pitch", "roll_drift": "roll"}
+DRIFT_NAME_OF_AXIS = {axis: name for name, axis in DRIFT_NAMES.items()}
 DEFAULT_DRIFT_DEG = 3.0
 NAMES = (*PERTURBATIONS, *DRIFT_NAMES, "speed", "period", "rate")
 
@@ -45,10 +46,14 @@ class Goals:
             out[axis] += sign * deg
         return out
 
+    @property
+    def turned_axes(self) -> set[str]:
+        """The axes (heading, pitch, roll) a turn goal names."""
+        return {SEQUENCE_AXIS[n][0] for n in self.turn_deg}
+
     def drift_limits(self) -> dict[str, float]:
         """Per axis no turn goal names: its drift limit (given or the default)."""
-        turned = {SEQUENCE_AXIS[n][0] for n in self.turn_deg}
-        return {axis: self.drift_deg.get(axis, DEFAULT_DRIFT_DEG) for axis in AXES if axis not in turned}
+        return {axis: self.drift_deg.get(axis, DEFAULT_DRIFT_DEG) for axis in AXES if axis not in self.turned_axes}
 
     def to_dict(self) -> dict:
         out: dict = dict(self.turn_deg)

@@ -19,7 +19,6 @@ per-cycle layer evaluates and inverts it with numpy alone.
 
 from __future__ import annotations
 
-import mujoco
 import numpy as np
 import pysindy as ps
 
@@ -47,26 +46,20 @@ def _random_weights(rng: np.random.Generator) -> np.ndarray:
     return w
 
 
-def _speed(sim: Simulation) -> float:
-    """Speed as the per-cycle layer reads it (kinematics brought up to date first)."""
-    mujoco.mj_forward(sim.model, sim.data)
-    return float(np.linalg.norm(sim.com_velocity()[:2]))
-
-
 def simulate_samples(stroke: Stroke, start_speed: float, cycles: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
     """One run: inputs (cycles, 12) and outputs (cycles, 4), one row per measured cycle."""
     rng = np.random.default_rng(seed)
     sim = Simulation(stroke, fixed_weights={}, layers="basic")
     start_moving(sim, start_speed)
     x, y = [], []
-    speed = _speed(sim)
+    speed = sim.horizontal_speed()
     state = sim.cycle_state()
     for cycle in range(SETTLE_CYCLES + cycles):
         w = _random_weights(rng)
         sim.fixed_weights = dict(zip(PERTURBATIONS, w))
         if not sim.advance_cycle():  # whole cycles: the weights just set apply to this one
             raise RuntimeError(sim.divergence.message())
-        next_speed = _speed(sim)
+        next_speed = sim.horizontal_speed()
         next_state = sim.cycle_state()
         if cycle >= SETTLE_CYCLES:
             x.append([speed, *w, *state])

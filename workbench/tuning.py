@@ -28,7 +28,7 @@ from sim.errors import Cancelled, SwimbenchError
 from sim.steering import SEQUENCE_AXIS, Calibration
 from sim.stroke import PERIOD_MAX_S, PERIOD_MIN_S, PERTURBATIONS, Stroke, wrap_phase
 
-from .goals import AXES, DRIFT_NAMES, Goals
+from .goals import AXES, DRIFT_NAME_OF_AXIS, Goals
 from .runs import measure_cycles, run_batch
 
 SETTLE_CYCLES = 2
@@ -85,8 +85,7 @@ def _turn_weight_limit(stroke: Stroke, name: str, wanted_deg: float) -> float:
 def parameter_names(goals: Goals) -> list[str]:
     """The default tunables: each turn goal's weight, signed pitch and roll weights against drift, the period."""
     names = [f"weight.{n}" for n in goals.turn_deg]
-    turned = {SEQUENCE_AXIS[n][0] for n in goals.turn_deg}
-    names += [f"weight.{axis}" for axis in ("pitch", "roll") if axis not in turned]
+    names += [f"weight.{axis}" for axis in ("pitch", "roll") if axis not in goals.turned_axes]
     if goals.period_s is None:
         names.append("period_s")
     return names
@@ -158,7 +157,7 @@ def measure(stroke: Stroke, params: dict[str, float], goals: Goals) -> Measured:
     return Measured({axis: run.change(axis) for axis in AXES}, run.speed_mps)
 
 
-def _violations(m: Measured, goals: Goals, base_speed: float) -> dict[str, float]:
+def _violations(m: Measured, goals: Goals, base_speed: float | None) -> dict[str, float]:
     """Each limit's excess (> 0 broken, with DRIFT_MARGIN to spare): drift in degrees per cycle, speed in percent."""
     out = {axis: abs(m.change[axis]) - (limit - DRIFT_MARGIN) for axis, limit in goals.drift_limits().items()}
     if goals.min_speed_fraction is not None:
@@ -169,11 +168,10 @@ def _violations(m: Measured, goals: Goals, base_speed: float) -> dict[str, float
 def turn_error(m: Measured, goals: Goals) -> float:
     """Sum of squared misses of the turn goals (degrees^2)."""
     wanted = goals.wanted_change()
-    turned = {SEQUENCE_AXIS[n][0] for n in goals.turn_deg}
-    return float(sum((m.change[a] - wanted[a]) ** 2 for a in turned))
+    return float(sum((m.change[a] - wanted[a]) ** 2 for a in goals.turned_axes))
 
 
-def score(m: Measured, goals: Goals, base_speed: float) -> float:
+def score(m: Measured, goals: Goals, base_speed: float | None) -> float:
     """Squared turn misses plus squared excesses over the limits, weighted: lower is better, 0 is met exactly."""
     penalty = 0.0
     for name, excess in _violations(m, goals, base_speed).items():
@@ -181,15 +179,14 @@ def score(m: Measured, goals: Goals, base_speed: float) -> float:
     return turn_error(m, goals) + penalty
 
 
-def achieved(m: Measured, goals: Goals, base_speed: float, period_s: float) -> dict:
+def achieved(m: Measured, goals: Goals, base_speed: float | None, period_s: float) -> dict:
     """Per goal what was wanted and what the tuned stroke does (mean of the measured cycles)."""
     out = {}
     for name, deg in goals.turn_deg.items():
         axis, sign = SEQUENCE_AXIS[name]
         out[name] = {"wanted": deg, "achieved": round(sign * m.change[axis], 3)}
-    names = {axis: name for name, axis in DRIFT_NAMES.items()}
     for axis, limit in goals.drift_limits().items():
-        out[names[axis]] = {"limit": limit, "achieved": round(abs(m.change[axis]), 3)}
+        out[DRIFT_NAME_OF_AXIS[axis]] = {"limit": limit, "achieved": round(abs(m.change[axis]), 3)}
     if goals.min_speed_fraction is not None:
         out["speed"] = {"wanted": goals.min_speed_fraction, "achieved": round(m.speed_mps / base_speed, 3) if base_speed > 1e-6 else None}
     if goals.period_s is not None:
@@ -248,8 +245,9 @@ class Tuner:
         self.names_ = list(bounds)
         self.lower_ = np.array([bounds[n][0] for n in self.names_], dtype=float)
         self.upper_ = np.array([bounds[n][1] for n in self.names_], dtype=float)
-        base = apply_params(stroke, {}, goals)
-        self.base_speed_ = measure_cycles(base, {}, MEASURED_CYCLES, SETTLE_CYCLES).speed_mps
+        self.base_speed_ = None  # the untuned stroke's speed, which a speed goal is a fraction of
+        if goals.min_speed_fraction is not None:
+            self.base_speed_ = measure_cycles(apply_params(stroke, {}, goals), {}, MEASURED_CYCLES, SETTLE_CYCLES).speed_mps
         self._stroke, self._lock, self._done = stroke, threading.Lock(), 0
         self._best = math.inf
         n = max(1, min(self.workers or os.cpu_count() or 1, self.budget // 4))
@@ -371,15 +369,14 @@ class Tuner:
         best = min(merged, key=lambda e: e["score"])  # the first of equals: fixed by the merge order
         self.best_params_ = {k: round(v, 6) for k, v in best["params"].items()}
         self.best_score_ = round(float(best["score"]), 6)
-        self.best_measured_ = best["measured"]
-        period = apply_params(self._stroke, self.best_params_, self.goals_).period_s
-        self.achieved_ = achieved(best["measured"], self.goals_, self.base_speed_, period) if best["measured"] else {}
+        self._tuned = apply_params(self._stroke, self.best_params_, self.goals_)
+        self.achieved_ = achieved(best["measured"], self.goals_, self.base_speed_, self._tuned.period_s) if best["measured"] else {}
 
     # ----------------------------------------------------------- result
 
     def tuned_stroke(self) -> Stroke:
         """The input stroke with the best parameters in it and the tuning recorded in its metadata."""
-        out = apply_params(self._stroke, self.best_params_, self.goals_)
+        out = self._tuned.copy()
         out.metadata["tuning"] = {
             "goals": self.goals_.to_dict(),
             "algorithm": self.algorithm,

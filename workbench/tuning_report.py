@@ -34,6 +34,7 @@ BUDGET = 150
 FIGURE8 = "figure8:12,6,90"
 FIGURE8_SECONDS = 180.0
 FIGURE8_FROM_S = 90.0
+TURN_TOLERANCE_DEG = 2.0  # a turn goal counts as met within this, the drifts within their limits
 
 
 def _tune(name: str, algorithm: str, goal_deg: float, budget: int, seed: int) -> dict:
@@ -43,7 +44,7 @@ def _tune(name: str, algorithm: str, goal_deg: float, budget: int, seed: int) ->
     row = {
         "stroke": name, "algorithm": algorithm, "goal_deg": goal_deg, "achieved_deg": a["yaw_left"]["achieved"],
         "pitch_drift_deg": a["pitch_drift"]["achieved"], "roll_drift_deg": a["roll_drift"]["achieved"],
-        "met": abs(a["yaw_left"]["achieved"] - goal_deg) <= 2.0 and a["pitch_drift"]["achieved"] <= 3.0 and a["roll_drift"]["achieved"] <= 3.0,
+        "met": abs(a["yaw_left"]["achieved"] - goal_deg) <= TURN_TOLERANCE_DEG and all(a[d]["achieved"] <= a[d]["limit"] for d in ("pitch_drift", "roll_drift")),
         "score": tuner.best_score_, "evaluations": tuner.evaluations_, "wall_seconds": round(tuner.wall_seconds_, 1),
         "best_params": tuner.best_params_, "convergence": tuner.convergence(),
     }  # fmt: skip
