@@ -217,9 +217,9 @@ class SetPeriod(Command):
 
 @dataclass
 class SetCalibration(Command):
-    """A new calibration of the per-cycle layer (from `calibrate`), or None to drop it."""
+    """A new calibration of the per-cycle layer (from `calibrate`)."""
 
-    calibration: dict | None
+    calibration: dict
     text: str = "calibrate the per-cycle layer"
     _before: dict | None = field(default=None, init=False)
 
@@ -244,7 +244,7 @@ class ReplaceStroke(Command):
         _assign(stroke, self.stroke.copy())
 
     def revert(self, stroke: Stroke) -> None:
-        _assign(stroke, self._before.copy())
+        _assign(stroke, self._before)  # no copy: a redo snapshots the stroke afresh before replacing it
 
 
 def _assign(stroke: Stroke, other: Stroke) -> None:

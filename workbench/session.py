@@ -56,7 +56,6 @@ class Session:
         self.torso_boost_l = 3.0
         self.speed = 1.0
         self.playing = True
-        self.notice = ""
         self.layers, self.rules = "full", RULES  # the control panel's choices: they survive a reset
         self.sim = self._new_simulation()
         document.subscribe(self._document_changed)
@@ -73,20 +72,30 @@ class Session:
 
     def _document_changed(self, document: Document) -> None:
         self.sim.set_stroke(document.stroke.copy())
-        if self.notice and document.stroke.calibration is not None:  # calibrated now: steer again
-            self.set_control(self.layers, self.rules)
+        if self.fell_back and document.stroke.calibration is not None:  # calibrated now: steer again
+            self.sim.layers = self.layers
 
     def set_control(self, layers: str, rules: tuple[str, ...]) -> None:
         """The control layers and continuous rules in use, from now on."""
         self.layers, self.rules = layers, rules
-        self.notice = ""
         self.sim.layers, self.sim.rules = layers, rules
+
+    @property
+    def fell_back(self) -> bool:
+        """The stroke could not steer with the layers chosen (it has no calibration), so it swims basic."""
+        return self.sim.layers != self.layers
+
+    @property
+    def notice(self) -> str:
+        """What the HUD says under its line: why the swimmer does not steer, when it cannot."""
+        if not self.fell_back:
+            return ""
+        return f"'{self.sim.stroke.name}' has no calibration, so it swims its basic stroke; Stroke > Calibrate lets it steer"
 
     def reset(self, torso_boost_l: float | None = None) -> None:
         """Back to rest with the current stroke, fluid and target (and body, if the boost changes)."""
         if torso_boost_l is not None:
             self.torso_boost_l = torso_boost_l
-        self.notice = ""
         self.sim = self._new_simulation()
 
     def set_target(self, target: Target | None) -> None:
@@ -97,21 +106,25 @@ class Session:
         """Simulate what `wall_seconds` of the chosen speed asks for; False once it diverged."""
         if not self.playing or self.sim.divergence is not None:
             return self.sim.divergence is None
-        try:
-            if math.isinf(self.speed):
-                deadline = time.perf_counter() + MAX_STEP_WALL_S
-                while time.perf_counter() < deadline and self.sim.advance(25):
-                    pass
-                return self.sim.divergence is None
-            return self.sim.advance(max(1, int(round(wall_seconds * self.speed / self.sim.timestep))))
-        except NotCalibrated:  # an uncalibrated stroke cannot steer: swim it plain, and say so
-            self.notice = f"'{self.sim.stroke.name}' has no calibration, so it swims its basic stroke; Stroke > Calibrate lets it steer"
-            self.sim.layers = "basic"
-            return True
+        if math.isinf(self.speed):
+            deadline = time.perf_counter() + MAX_STEP_WALL_S
+            while time.perf_counter() < deadline and self._advance(25):
+                pass
+            return self.sim.divergence is None
+        return self._advance(max(1, int(round(wall_seconds * self.speed / self.sim.timestep))))
 
     def step(self) -> None:
         """One stroke cycle's worth of 1/50 s, for stepping while paused."""
-        self.sim.advance(max(1, int(round(0.02 / self.sim.timestep))))
+        self._advance(max(1, int(round(0.02 / self.sim.timestep))))
+
+    def _advance(self, steps: int) -> bool:
+        """`steps` simulation steps; False once it diverged.  An uncalibrated stroke cannot steer:
+        it swims plain instead, and `notice` says so."""
+        try:
+            return self.sim.advance(steps)
+        except NotCalibrated:
+            self.sim.layers = "basic"
+            return self.sim.advance(steps)
 
     def hud(self) -> Hud:
         sim = self.sim

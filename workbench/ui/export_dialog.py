@@ -24,6 +24,7 @@ FORMAT_LABELS = {"gltf": "glTF 2.0 (.gltf)", "glb": "glTF 2.0 binary (.glb)", "b
 class ExportDialog(QDialog):
     """The stroke being edited (a copy taken when the dialog opened) exported as glTF, BVH, MJCF or CSV."""
 
+    # for observers (the tests wait on them); the dialog itself shows the outcome in its status line
     exported = pyqtSignal(str)  # the file written
     cancelled = pyqtSignal()
     export_failed = pyqtSignal(str)
@@ -80,8 +81,12 @@ class ExportDialog(QDialog):
         return self.format_box.currentData()
 
     def _format_changed(self) -> None:
+        """The file's suffix follows the format; only an export suffix is replaced (crawl.v2.gltf -> crawl.v2.glb)."""
         path = Path(self.path_edit.text())
-        self.path_edit.setText(str(path.with_name(path.name.split(".")[0] + SUFFIXES[self.format()])))
+        if not path.name:
+            return
+        stem = path.stem if path.suffix in SUFFIXES.values() else path.name
+        self.path_edit.setText(str(path.with_name(stem + SUFFIXES[self.format()])))
 
     def browse(self) -> None:
         path, _ = QFileDialog.getSaveFileName(self, "Export to", self.path_edit.text(), f"{FORMAT_LABELS[self.format()]} (*{SUFFIXES[self.format()]})")
@@ -150,6 +155,5 @@ class ExportDialog(QDialog):
     def reject(self) -> None:
         """Closing stops a running export first."""
         if self.worker is not None:
-            self.worker.cancel()
-            self.worker.wait()
+            self.worker.stop()
         super().reject()

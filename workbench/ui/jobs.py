@@ -35,6 +35,11 @@ class Job(QThread):
     def cancel(self) -> None:
         self.cancel_event.set()
 
+    def stop(self) -> None:
+        """Cancel and wait for the thread to end: what closing a window over a running job needs."""
+        self.cancel()
+        self.wait()
+
     def run(self) -> None:
         try:
             result = self._work(lambda *values: self.progressed.emit(values), self.cancel_event)

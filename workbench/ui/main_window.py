@@ -25,7 +25,7 @@ from workbench.steering_check import BEARINGS_DEG, DISTANCES_M, SECONDS, check_s
 
 from .export_dialog import ExportDialog
 from .panels import ControlPanel, EnvironmentPanel, PlotsPanel
-from .jobs import Job, start_job
+from .jobs import Job, Work, start_job
 from .sim_view import SimulationView
 from .steering_dialog import SteeringDialog
 from .timeline import DocumentCommand, TimelineEditor
@@ -229,36 +229,38 @@ class MainWindow(QMainWindow):
         angles = np.degrees(dof_angles(self.session.sim.model, self.session.sim.data.qpos)[0])
         self.timeline.add_keys_from_pose(dict(zip(DOF_NAMES, angles.tolist())))
 
+    def _run_job(self, label: str, work: Work, failure_title: str, on_success) -> Job:
+        """`work(progress, cancel)` on a worker thread behind a progress dialog; a failure gets a warning."""
+        job = start_job(self, label, work)
+        job.succeeded.connect(on_success)
+        job.failed.connect(lambda message: self.ask(failure_title, message, QMessageBox.Ok))
+        self.job = job
+        return job
+
     def calibrate_stroke(self) -> Job:
         """The calibration sweep on a worker thread; its result is one undoable edit."""
         document, stroke = self.document, self.document.stroke.copy()
-        job = start_job(self, "Calibrating the per-cycle layer: weight against turn at three speeds...",
-                        lambda progress, cancel: calibrate(stroke, progress=progress, cancel=cancel))  # fmt: skip
 
         def calibrated(calibration: dict) -> None:
             if self.document is document:  # not if another stroke was opened meanwhile
                 self.undo_stack.push(DocumentCommand(document, SetCalibration(calibration)))
 
-        job.succeeded.connect(calibrated)
-        job.failed.connect(lambda message: self.ask("Calibration failed", message, QMessageBox.Ok))
-        self.job = job
-        return job
+        return self._run_job("Calibrating the per-cycle layer: weight against turn at three speeds...",
+                             lambda progress, cancel: calibrate(stroke, progress=progress, cancel=cancel),
+                             "Calibration failed", calibrated)  # fmt: skip
 
     def check_steering(self, distances=DISTANCES_M, bearings=BEARINGS_DEG, seconds: float = SECONDS) -> Job:
         """Swim the open stroke toward fixed targets all around it; show the paths when done."""
         stroke = self.document.stroke.copy()
         count = 2 * len(distances) * len(bearings)
-        job = start_job(self, f"Swimming toward {count} fixed targets, {seconds:g} s each...",
-                        lambda progress, cancel: check_steering(stroke, distances, bearings, seconds, progress=progress, cancel=cancel))  # fmt: skip
 
         def checked(runs) -> None:
             self.steering_dialog = SteeringDialog(runs, stroke.name, seconds, self)
             self.steering_dialog.show()
 
-        job.succeeded.connect(checked)
-        job.failed.connect(lambda message: self.ask("Steering check failed", message, QMessageBox.Ok))
-        self.job = job
-        return job
+        return self._run_job(f"Swimming toward {count} fixed targets, {seconds:g} s each...",
+                             lambda progress, cancel: check_steering(stroke, distances, bearings, seconds, progress=progress, cancel=cancel),
+                             "Steering check failed", checked)  # fmt: skip
 
     def choose_target(self, name: str) -> None:
         if name in TARGETS:
@@ -353,8 +355,7 @@ class MainWindow(QMainWindow):
         if self.maybe_save():
             autosave_path().unlink(missing_ok=True)
             if self.job is not None:
-                self.job.cancel()
-                self.job.wait()
+                self.job.stop()
             self.timer.stop()
             self.video_panel.close_panel()
             self.tuning.shutdown()

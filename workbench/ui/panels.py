@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.backends.backend_qtagg import FigureCanvasQTAgg
 from matplotlib.figure import Figure
-from PyQt5.QtWidgets import QCheckBox, QComboBox, QDoubleSpinBox, QFormLayout, QHBoxLayout, QLabel, QProgressBar, QVBoxLayout, QWidget
+from PyQt5.QtWidgets import QCheckBox, QComboBox, QFormLayout, QHBoxLayout, QLabel, QProgressBar, QVBoxLayout, QWidget
 
 from sim.body import DOF_NAMES, SEGMENT_NAMES
 from sim.control import dof_angles
@@ -17,12 +17,6 @@ from workbench.session import Session
 from .widgets import spin_box
 
 
-def _spin(low: float, high: float, value: float, step: float, decimals: int = 2, suffix: str = "") -> QDoubleSpinBox:
-    box = spin_box(low, high, step, decimals, suffix, value)
-    box.setMaximumWidth(130)
-    return box
-
-
 class EnvironmentPanel(QWidget):
     """Fluid density, skin friction, current, eq. 5's ratios: applied to the running simulation at once.
     The torso boost changes the body, so it restarts the simulation."""
@@ -32,14 +26,14 @@ class EnvironmentPanel(QWidget):
         self.session = session
         params = session.fluid
         form = QFormLayout(self)
-        self.density = _spin(500, 2000, params.density, 25, 0, " kg/m³")
-        self.viscosity = _spin(0, 100, params.viscosity, 0.5, 2, " N s/m³")
-        self.current = [_spin(-3, 3, c, 0.05) for c in params.current]
-        for box in self.current:
-            box.setMaximumWidth(62)
-        self.r_min = _spin(0, 0.95, params.r_min, 0.05)
-        self.r_max = _spin(0, 0.95, params.r_max, 0.05)
-        self.boost = _spin(0, 3, session.sim.torso_boost_l, 0.25, 2, " L")
+        self.density = spin_box(500, 2000, 25, 0, " kg/m³", params.density)
+        self.viscosity = spin_box(0, 100, 0.5, 2, " N s/m³", params.viscosity)
+        self.current = [spin_box(-3, 3, 0.05, value=c) for c in params.current]
+        self.r_min = spin_box(0, 0.95, 0.05, value=params.r_min)
+        self.r_max = spin_box(0, 0.95, 0.05, value=params.r_max)
+        self.boost = spin_box(0, 3, 0.25, 2, " L", session.torso_boost_l)
+        for box in (self.density, self.viscosity, self.r_min, self.r_max, self.boost, *self.current):
+            box.setMaximumWidth(62 if box in self.current else 130)  # the current's three share a row
         row = QHBoxLayout()
         for box in self.current:
             row.addWidget(box)
@@ -70,11 +64,11 @@ class ControlPanel(QWidget):
         form = QFormLayout(self)
         self.layers = QComboBox()
         self.layers.addItems(LAYERS)
-        self.layers.setCurrentText(session.sim.layers)
+        self.layers.setCurrentText(session.layers)
         self.palm = QCheckBox("palm orientation")
         self.reach = QCheckBox("arm reach")
         for box, rule in ((self.palm, "palm"), (self.reach, "reach")):
-            box.setChecked(rule in session.sim.rules)
+            box.setChecked(rule in session.rules)
             box.toggled.connect(self.apply)
         self.layers.currentTextChanged.connect(self.apply)
         form.addRow("layers", self.layers)

@@ -23,7 +23,7 @@ from PyQt5.QtWidgets import (
 )  # fmt: skip
 
 from sim.body import DOF_NAMES, DOFS, JOINTS
-from sim.stroke import INTERPS, PERIOD_MAX_S, PERIOD_MIN_S, Track, TrackSet, wrap_phase
+from sim.stroke import INTERPS, PERIOD_MAX_S, PERIOD_MIN_S, Key, Track, TrackSet, wrap_phase
 from workbench.document import (
     BASIC, KEY_PHASE_EPSILON, SEQUENCES, Command, DeleteKeys, Document, MirrorLeftToRight, MoveKeys,
     ScaleOffsetTrack, SetInterpolation, SetKey, SetPeriod,
@@ -48,6 +48,11 @@ LIMITS = {dof.name: (dof.lower_deg, dof.upper_deg) for dof in DOFS}
 
 
 # ------------------------------------------------------------------ model
+
+
+def find_key(tracks: TrackSet, dof: str, phase: float) -> Key:
+    """The key a KeyRef names: KeyRefs carry a key's own phase, so it matches exactly."""
+    return next(k for k in tracks[dof].keys if k.phase == phase)
 
 
 class TimelineState:
@@ -144,7 +149,8 @@ class TimelineState:
         return self.moved_selection(self.drag[0])
 
     def move_commands(self, dphase: float, dvalue: float) -> list[MoveKeys]:
-        return [MoveKeys(self.sequence, dof, phases, dphase, self._within_limits(dvalue)) for dof, phases in self.selected_by_dof().items()]
+        dvalue = self._within_limits(dvalue)
+        return [MoveKeys(self.sequence, dof, phases, dphase, dvalue) for dof, phases in self.selected_by_dof().items()]
 
     def _within_limits(self, dvalue: float) -> float:
         """A basic-stroke drag stops where a selected key meets its joint's limit.
@@ -155,7 +161,7 @@ class TimelineState:
             return dvalue
         tracks = self.tracks()
         for dof, phase in self._existing(self.selected_keys):
-            value = next(k.value for k in tracks[dof].keys if k.phase == phase)
+            value = find_key(tracks, dof, phase).value
             lower, upper = LIMITS[dof]
             dvalue = min(max(dvalue, min(lower - value, 0.0)), max(upper - value, 0.0))
         return dvalue
@@ -410,7 +416,7 @@ class _KeyView(QWidget):
                 QToolTip.hideText()
             else:
                 dof, phase = key
-                k = next(k for k in self._state.tracks()[dof].keys if k.phase == phase)
+                k = find_key(self._state.tracks(), dof, phase)
                 QToolTip.showText(event.globalPos(), f"{dof} at {phase:.3f}: {k.value:.2f} deg, {k.interp}", self)
             return True
         return super().event(event)

@@ -123,10 +123,9 @@ class TuningPanel(QWidget):
     def shutdown(self) -> None:
         """Cancel a run and wait for it: a window may close only when its thread has ended."""
         if self.worker is not None:
-            self.worker.cancel()
-            self.worker.wait()
+            self.worker.stop()
 
-    def on_progress(self, done: int, total: int, best: float) -> None:
+    def on_progress(self, done: int, _total: int, best: float) -> None:
         self.progress.setValue(done)
         self.scores.append(best)
         if not self.redraw_timer.isActive():

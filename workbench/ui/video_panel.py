@@ -45,9 +45,10 @@ class FootageView(QWidget):
 
     clicked = pyqtSignal(float, float)  # clip pixels
 
-    def __init__(self, player: Player, sim_frame, parent=None) -> None:
+    def __init__(self, player: Player, sim_image, parent=None) -> None:
         super().__init__(parent)
-        self.player, self.sim_frame = player, sim_frame
+        self.player, self.sim_image = player, sim_image
+        self._frame: tuple[object, int, QImage] | None = None  # (clip, index, image): the footage frame last converted
         self.mode = "side by side"
         self.opacity = 0.5
         self.setMinimumSize(240, 160)
@@ -77,10 +78,19 @@ class FootageView(QWidget):
         scale = footage.width() / self.player.clip.size[0]
         return (pos.x() - footage.left()) / scale, (pos.y() - footage.top()) / scale
 
-    def to_widget(self, x: float, y: float) -> QPointF:
-        _, footage = self._rects()
+    def to_widget(self, x: float, y: float, footage: QRectF | None = None) -> QPointF:
+        """Clip pixels to widget pixels; a painter passes the footage's rectangle, found once per paint."""
+        if footage is None:
+            footage = self._rects()[1]
         scale = footage.width() / self.player.clip.size[0]
         return QPointF(footage.left() + x * scale, footage.top() + y * scale)
+
+    def _footage_image(self) -> QImage:
+        """The frame showing, converted once however often it is painted."""
+        clip, index = self.player.clip, self.player.index
+        if self._frame is None or self._frame[0] is not clip or self._frame[1] != index:
+            self._frame = (clip, index, _qimage(clip.frames[index][..., ::-1]))
+        return self._frame[2]
 
     def paintEvent(self, event) -> None:  # noqa: N802 - Qt's name
         painter = QPainter(self)
@@ -92,21 +102,20 @@ class FootageView(QWidget):
             painter.end()
             return
         sim_rect, footage = self._rects()
-        frame = player.clip.frames[player.index][..., ::-1]
-        sim = self.sim_frame()
+        sim = self.sim_image()
         painter.setRenderHint(QPainter.SmoothPixmapTransform)
         if sim is not None:
-            painter.drawImage(sim_rect, _qimage(sim))
+            painter.drawImage(sim_rect, sim)
         if self.mode == "overlay" and sim is not None:
             painter.setOpacity(self.opacity)
-        painter.drawImage(footage, _qimage(frame))
+        painter.drawImage(footage, self._footage_image())
         painter.setOpacity(1.0)
-        self._draw_paths(painter)
+        self._draw_paths(painter, footage)
         painter.setPen(QColor(255, 255, 255))
         painter.drawText(footage.adjusted(4, 2, 0, 0), Qt.AlignLeft | Qt.AlignTop, f"{player.time_s:5.2f} s  frame {player.index}")
         painter.end()
 
-    def _draw_paths(self, painter: QPainter) -> None:
+    def _draw_paths(self, painter: QPainter, footage: QRectF) -> None:
         player = self.player
         comparison = player.comparison
         paths = [(player.track.points if player.track is not None else None, QColor(255, 210, 60))]
@@ -122,7 +131,7 @@ class FootageView(QWidget):
                 if not np.isfinite(x + y):
                     pen_down = False
                     continue
-                p = self.to_widget(x, y)
+                p = self.to_widget(x, y, footage)
                 line.lineTo(p) if pen_down else line.moveTo(p)
                 pen_down = True
             painter.setPen(QPen(colour, 1.5))
@@ -130,7 +139,7 @@ class FootageView(QWidget):
             here = points[player.index]
             if np.isfinite(here).all():
                 painter.setBrush(colour)
-                painter.drawEllipse(self.to_widget(*here), 4, 4)
+                painter.drawEllipse(self.to_widget(*here, footage), 4, 4)
                 painter.setBrush(Qt.NoBrush)
 
     def mousePressEvent(self, event) -> None:  # noqa: N802
@@ -142,6 +151,7 @@ class FootageView(QWidget):
 class VideoPanel(QWidget):
     """Open, play, step, scrub; synchronise with the simulation; track a point; analyse."""
 
+    # for observers (the tests wait on them); the panel itself shows the results
     analysed = pyqtSignal(dict)
     tracked = pyqtSignal()
 
@@ -154,8 +164,9 @@ class VideoPanel(QWidget):
         self.scene = SceneRenderer(session, 320, 240)  # the simulation from the side, as the comparison sees it
         self.scene.camera = Camera(**SIDE_VIEW)
         self.scene.show_ghost = False
-        self.sim_frame: np.ndarray | None = None
-        self.footage = FootageView(self.player, lambda: self.sim_frame)
+        self.sim_image: QImage | None = None  # the simulation's latest frame
+        self._rendered = None  # what it was rendered of: see _sim_shown
+        self.footage = FootageView(self.player, lambda: self.sim_image)
         self.footage.clicked.connect(self.mark_point)
 
         self.open_button = self._button("Open...", self.open_dialog)
@@ -259,10 +270,20 @@ class VideoPanel(QWidget):
         now = time.perf_counter()
         elapsed, self._last_tick = now - self._last_tick, now
         self.player.advance(elapsed, self.session.sim.time)
-        if self.player.clip is not None and self.isVisible():
+        if self.player.clip is None or not self.isVisible():
+            return
+        shown = self._sim_shown()
+        if shown != self._rendered:  # a paused simulation needs no new frame
+            self._rendered = shown
             self.scene.resize(*self.player.clip.size)
-            self.sim_frame = self.scene.render()
+            self.sim_image = _qimage(self.scene.render())
             self.footage.update()  # the simulation beside it moves on even when the footage does not
+
+    def _sim_shown(self) -> tuple:
+        """What the simulation's frame shows: which simulation (a reset makes another), when, the target, the size."""
+        sim = self.session.sim
+        target = None if sim.target is None else tuple(sim.target.position(sim.time))
+        return sim, sim.time, target, self.player.clip.size
 
     def _scrubbed(self, index: int) -> None:
         if self.player.clip is not None and index != self.player.index:
@@ -408,7 +429,6 @@ class VideoPanel(QWidget):
 
     def close_panel(self) -> None:
         self.timer.stop()
-        self.cancel()
         if self.worker is not None:
-            self.worker.wait()
+            self.worker.stop()
         self.scene.close()
