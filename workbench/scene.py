@@ -44,6 +44,15 @@ class Camera:
         self.lookat = self.lookat + right * np.array([np.sin(a), -np.cos(a), 0.0]) + np.array([0.0, 0.0, up])
         self.follow = False
 
+    def basis(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Eye, forward, right and up, as MuJoCo's free camera places them; `lookat` may be (N, 3),
+        one per frame of a panning camera, and the eye then is too."""
+        a, e = np.radians(self.azimuth), np.radians(self.elevation)
+        forward = np.array([np.cos(e) * np.cos(a), np.cos(e) * np.sin(a), np.sin(e)])
+        right = np.cross(forward, [0.0, 0.0, 1.0])
+        right /= np.linalg.norm(right)
+        return self.lookat - self.distance * forward, forward, right, np.cross(right, forward)
+
     def mjv(self, focus: np.ndarray) -> mujoco.MjvCamera:
         if self.follow:
             self.lookat = focus.copy()
@@ -120,13 +129,7 @@ class SceneRenderer:
 
     def world_point_on_surface(self, x: float, y: float) -> np.ndarray | None:
         """The point of the water surface under pixel (x, y), for dragging the target."""
-        cam = self.camera
-        a, e = np.radians(cam.azimuth), np.radians(cam.elevation)
-        forward = np.array([np.cos(e) * np.cos(a), np.cos(e) * np.sin(a), np.sin(e)])
-        eye = cam.lookat - cam.distance * forward
-        right = np.cross(forward, [0.0, 0.0, 1.0])
-        right /= np.linalg.norm(right)
-        up = np.cross(right, forward)
+        eye, forward, right, up = self.camera.basis()
         fovy = np.radians(self.session.sim.model.vis.global_.fovy)
         half_h = np.tan(fovy / 2)
         half_w = half_h * self.width / self.height

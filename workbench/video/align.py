@@ -45,7 +45,7 @@ def align(video_t: np.ndarray, video_signal: np.ndarray, sim_t: np.ndarray, sim_
     t, v = video_t[keep], np.stack([detrend(c) for c in video_signal[keep].T], axis=1)
 
     def best(origins, scales):
-        scores = np.array([[_correlation(v, _sample(sim_t, sim_signal, o + t * s)) for o in origins] for s in scales])
+        scores = np.array([[_correlation(v, resample(o + t * s, sim_t, sim_signal)) for o in origins] for s in scales])
         i, j = np.unravel_index(int(np.argmax(scores)), scores.shape)
         return origins[j], scales[i], scores[i, j]
 
@@ -62,8 +62,9 @@ def _channels(signal: np.ndarray) -> np.ndarray:
     return signal[:, None] if signal.ndim == 1 else signal
 
 
-def _sample(t: np.ndarray, signal: np.ndarray, at: np.ndarray) -> np.ndarray:
-    return np.stack([np.interp(at, t, c) for c in signal.T], axis=1)
+def resample(at: np.ndarray, t: np.ndarray, signal: np.ndarray) -> np.ndarray:
+    """np.interp for each channel of a signal sampled at times `t`: (len(at), C), also for a 1-D signal."""
+    return np.stack([np.interp(at, t, c) for c in _channels(signal).T], axis=1)
 
 
 def _correlation(a: np.ndarray, b: np.ndarray) -> float:

@@ -54,15 +54,16 @@ class Clip:
     def frame_at(self, time_s: float) -> np.ndarray:
         return self.frames[self.index_at(time_s)]
 
-    def gray(self, width: int | None = None) -> np.ndarray:
-        """Grey frames as float32 (N, h, w), shrunk to `width` pixels across when given."""
-        out = []
-        for f in self.frames:
-            g = cv2.cvtColor(f, cv2.COLOR_BGR2GRAY)
-            if width is not None and width < g.shape[1]:
-                g = cv2.resize(g, (width, max(1, round(g.shape[0] * width / g.shape[1]))), interpolation=cv2.INTER_AREA)
-            out.append(g)
-        return np.asarray(out, dtype=np.float32)
+
+def gray_frames(frames, width: int | None = None) -> np.ndarray:
+    """BGR frames (an array, or any iterable of them) as grey float32 (N, h, w), shrunk to `width` across when given."""
+    out = []
+    for f in frames:
+        g = cv2.cvtColor(f, cv2.COLOR_BGR2GRAY)
+        if width is not None and width < g.shape[1]:
+            g = cv2.resize(g, (width, max(1, round(g.shape[0] * width / g.shape[1]))), interpolation=cv2.INTER_AREA)
+        out.append(g)
+    return np.asarray(out, dtype=np.float32)
 
 
 def _fit(frame: np.ndarray) -> tuple[np.ndarray, float]:
@@ -136,7 +137,7 @@ def write_video(path: str | Path, frames, fps: float) -> Path:
     frames = list(frames)
     if not frames:
         raise SwimbenchError(f"{path}: no frames to write")
-    codec = {".avi": "MJPG", ".mov": "mp4v"}.get(path.suffix.lower(), "mp4v")
+    codec = "MJPG" if path.suffix.lower() == ".avi" else "mp4v"
     h, w = frames[0].shape[:2]
     path.parent.mkdir(parents=True, exist_ok=True)
     writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*codec), fps, (w, h))

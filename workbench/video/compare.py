@@ -10,9 +10,9 @@ import numpy as np
 from sim.errors import SwimbenchError
 from sim.stroke import Stroke
 
-from .align import Alignment, align, path_error
+from .align import Alignment, align, path_error, resample
 from .clip import Clip, write_video
-from .period import Period, motion_signals, stroke_period
+from .period import Period, motion_energy, motion_signals, stroke_period, work_frames
 from .render import Replay, View, side_by_side
 from .tracking import Track
 
@@ -30,7 +30,7 @@ class Comparison:
     alignment: Alignment
     view: View
     video_signal: np.ndarray  # the signal the alignment matched, per video frame (N,) or (N, 2) for a point
-    sim_signal: np.ndarray  # the simulation's, at the aligned times (N, channels)
+    sim_signal: np.ndarray  # the simulation's, at the aligned times (N, channels); for a point, its pixels in `view`
     signal_name: str
     track: Track | None = None
     sim_path: np.ndarray | None = None  # the simulated point's path fitted onto the footage (N, 2)
@@ -63,10 +63,13 @@ def compare(clip: Clip, stroke: Stroke, track: Track | None = None, sim_point: s
         sim_signal = replay.projected(sim_point, sim_times, view)
     else:
         name, video_signal = "motion energy", signals["motion energy"]
-        rendered = Clip(np.stack(list(replay.frames(sim_times, view)))[..., ::-1], clip.fps, "simulation")
-        sim_signal = motion_signals(rendered)["motion energy"]
+        sim_signal = motion_energy(work_frames(rgb[..., ::-1] for rgb in replay.frames(sim_times, view)))
     alignment = align(clip.times(), video_signal, sim_times, sim_signal, sim_period, period.period_s, earliest)
-    aligned_sim = np.stack([np.interp(alignment.sim_time(clip.times()), sim_times, c) for c in np.asarray(sim_signal).reshape(len(sim_times), -1).T], axis=1)
+    aligned_times = alignment.sim_time(clip.times())
+    if track is not None:  # the point itself at the aligned times, not a resampling of the search's coarser samples
+        aligned_sim = replay.projected(sim_point, aligned_times, view)
+    else:
+        aligned_sim = resample(aligned_times, sim_times, sim_signal)
     result = {
         "video": clip.source, "frames": clip.count, "fps": clip.fps, "duration_s": round(clip.duration_s, 4),
         "stroke": stroke.name,
@@ -87,8 +90,7 @@ def compare(clip: Clip, stroke: Stroke, track: Track | None = None, sim_point: s
     if track is not None:
         if track.valid().sum() < 3:
             raise SwimbenchError("the tracked point was lost on nearly every frame; mark it again on a frame where it is clear")
-        sim_path = replay.projected(sim_point, alignment.sim_time(clip.times()), view)
-        error, comparison.sim_path = path_error(track.points, sim_path)
+        error, comparison.sim_path = path_error(track.points, aligned_sim)
         result.update(path_error=round(error, 4), sim_point=sim_point, tracked_frames=int(track.valid().sum()), tracker=track.method)
     _stage(progress, 1.0, "done")
     return comparison, replay
@@ -100,9 +102,7 @@ def write_comparison_video(comparison: Comparison, replay: Replay, path, progres
     times = clip.times()
     sim_frames = replay.frames(comparison.alignment.sim_time(times), comparison.view)
     track = comparison.track
-    sim_pixels = None
-    if track is not None:
-        sim_pixels = replay.projected(comparison.result["sim_point"], comparison.alignment.sim_time(times), comparison.view)
+    sim_pixels = comparison.sim_signal if track is not None else None
 
     def frames():
         for k, (sim_rgb, reference) in enumerate(zip(sim_frames, clip.frames)):

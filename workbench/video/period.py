@@ -14,7 +14,7 @@ import numpy as np
 
 from sim.errors import SwimbenchError
 
-from .clip import Clip
+from .clip import Clip, gray_frames
 
 WORK_WIDTH_PX = 96  # motion signals are computed on frames this small: fast, and blind to pixel noise
 MIN_PERIOD_S = 0.3
@@ -29,9 +29,6 @@ class Period:
 
     period_s: float
     confidence: float
-    signal: np.ndarray  # the detrended, normalised signal the period came from
-    autocorr: np.ndarray  # normalised autocorrelation by lag in samples
-    spectrum_period_s: float  # the dominant period in the spectrum (may be a harmonic)
     source: str = ""
 
     @property
@@ -64,10 +61,16 @@ def _peak(r: np.ndarray, lag: float, window: int) -> tuple[float, float] | None:
     k = lo + int(np.argmax(r[lo : hi + 1]))
     if k <= lo and lo > 1 or k >= hi:
         return None  # the window's edge: no peak inside it
-    a, b, c = r[k - 1], r[k], r[k + 1]
+    shift, height = parabola_peak(r[k - 1], r[k], r[k + 1])
+    return k + shift, height
+
+
+def parabola_peak(a: float, b: float, c: float) -> tuple[float, float]:
+    """The vertex of the parabola through (-1, a), (0, b), (1, c), for a peak between samples:
+    its offset (clamped to half a sample; none where the three do not curve down) and its height."""
     denom = a - 2 * b + c
     shift = 0.5 * (a - c) / denom if denom < 0 else 0.0
-    return k + float(np.clip(shift, -0.5, 0.5)), float(b - 0.25 * (a - c) * shift)
+    return float(np.clip(shift, -0.5, 0.5)), float(b - 0.25 * (a - c) * shift)
 
 
 def _spectrum_period(x: np.ndarray, fps: float, min_lag: int, max_lag: int) -> float:
@@ -100,21 +103,22 @@ def estimate_period(signal: np.ndarray, fps: float, expected_s: float | None = N
             found = _peak(r, multiple * lag, max(1, int(0.1 * lag)))
             if found and found[1] > 0.5 * best and abs(np.log(found[0] / fps / expected_s)) < abs(np.log(lag / fps / expected_s)):
                 lag = found[0]
-    lags, heights = [], []
+    lags, height = [], 0.0  # height: the autocorrelation one period on, how alike successive strokes are
     for k in range(1, int((n * 0.75) // lag) + 1):  # every repeat the clip holds refines the period
         found = _peak(r, k * lag, max(1, int(0.15 * lag)))
         if found is None or found[1] < 0.3 * best:
             break
+        if k == 1:
+            height = found[1]
         lags.append(found[0] / k)
-        heights.append(found[1])
         lag = float(np.mean(lags))
     multiples = np.arange(1, len(lags) + 1)
     period = float(np.sum(multiples**2 * np.array(lags)) / np.sum(multiples**2)) / fps if lags else lag / fps
     spectral = _spectrum_period(x, fps, min_lag, max_lag)
     ratio = period / spectral if np.isfinite(spectral) else 0.0
     agrees = ratio > 0.5 and abs(ratio - round(ratio)) < SPECTRUM_TOLERANCE * round(ratio)
-    confidence = float(np.clip(heights[0] if heights else 0.0, 0.0, 1.0)) * (1.0 if agrees else 0.6)
-    return Period(period, confidence, x, r, spectral, source)
+    confidence = float(np.clip(height, 0.0, 1.0)) * (1.0 if agrees else 0.6)
+    return Period(period, confidence, source)
 
 
 def motion_signals(clip: Clip, roi: tuple[int, int, int, int] | None = None) -> dict[str, np.ndarray]:
@@ -126,18 +130,27 @@ def motion_signals(clip: Clip, roi: tuple[int, int, int, int] | None = None) -> 
         frames = frames[:, max(0, y) : y + h, max(0, x) : x + w]
         if frames.size == 0:
             raise SwimbenchError(f"region {roi} lies outside the {clip.size[0]}x{clip.size[1]} frame")
-    gray = Clip(frames, clip.fps, clip.source).gray(WORK_WIDTH_PX)
-    gray = np.asarray([cv2.GaussianBlur(g, (5, 5), 1.2) for g in gray])
+    gray = work_frames(frames)
     if len(gray) < 4:
         raise SwimbenchError(f"{clip.source}: {len(gray)} frames are too few to measure a stroke")
-    energy = np.abs(np.diff(gray, axis=0)).mean(axis=(1, 2))
-    signals = {"motion energy": np.concatenate([[energy[0]], energy])}
+    signals = {"motion energy": motion_energy(gray)}
     flat = gray.reshape(len(gray), -1)
     flat = flat - flat.mean(axis=0)
     u, s, _ = np.linalg.svd(flat, full_matrices=False)
     for i in range(min(PCA_COMPONENTS, len(s))):
         signals[f"appearance {i + 1}"] = u[:, i] * s[i]
     return signals
+
+
+def work_frames(frames) -> np.ndarray:
+    """BGR frames as the motion signals see them: grey, WORK_WIDTH_PX across, softened (float32 (N, h, w))."""
+    return np.asarray([cv2.GaussianBlur(g, (5, 5), 1.2) for g in gray_frames(frames, WORK_WIDTH_PX)])
+
+
+def motion_energy(gray: np.ndarray) -> np.ndarray:
+    """How much the picture changes from each frame to the next (N,); the first frame repeats the second's."""
+    energy = np.abs(np.diff(gray, axis=0)).mean(axis=(1, 2))
+    return np.concatenate([[energy[0]], energy])
 
 
 def stroke_period(clip: Clip, roi=None, expected_s: float | None = None, signals: dict[str, np.ndarray] | None = None) -> Period:

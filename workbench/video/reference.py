@@ -12,12 +12,13 @@ import sys
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
+import cv2
 import numpy as np
 
 from sim.stroke import load_stroke, resolve_stroke
 
 from .clip import Clip, open_clip, write_video
-from .render import Replay, View, footage_look
+from .render import Replay, View
 
 
 @dataclass
@@ -42,6 +43,24 @@ class ReferenceSpec:
     look: Look = field(default_factory=Look)
     seed: int = 0
     points: tuple[str, ...] = ("hand_r", "head")
+
+
+def footage_look(frame_rgb: np.ndarray, rng: np.random.Generator, noise: float = 6.0, blur: float = 1.0, shake_px: float = 1.5,
+                 tint=(1.0, 1.0, 1.0), jpeg_quality: int = 70) -> np.ndarray:  # fmt: skip
+    """A clean render made to look filmed (colour cast, camera shake, lens blur, sensor noise, compression),
+    so that the shipped clips and the tests never compare a render with itself. BGR out."""
+    bgr = cv2.cvtColor(frame_rgb, cv2.COLOR_RGB2BGR).astype(np.float32) * np.array(tint[::-1], np.float32)
+    h, w = bgr.shape[:2]
+    if shake_px:
+        dx, dy = rng.normal(0.0, shake_px, 2)
+        turn = cv2.getRotationMatrix2D((w / 2, h / 2), rng.normal(0.0, 0.3), 1.0)
+        turn[:, 2] += (dx, dy)
+        bgr = cv2.warpAffine(bgr, turn, (w, h), borderMode=cv2.BORDER_REFLECT)
+    if blur:
+        bgr = cv2.GaussianBlur(bgr, (0, 0), blur)
+    bgr = np.clip(bgr + rng.normal(0.0, noise, bgr.shape), 0, 255).astype(np.uint8)
+    ok, encoded = cv2.imencode(".jpg", bgr, [cv2.IMWRITE_JPEG_QUALITY, jpeg_quality])
+    return cv2.imdecode(encoded, cv2.IMREAD_COLOR)
 
 
 def render_reference(spec: ReferenceSpec) -> tuple[Clip, dict]:

@@ -1,9 +1,6 @@
 """The simulation as footage: a stroke swum once, replayed through workbench.scene's
 SceneRenderer at any times from a given camera, its body points projected into that
 camera's pixels, and side-by-side (simulation | reference) frames.
-
-`footage_look` roughens clean renders (lighting, blur, noise, shake, compression)
-so that the shipped reference clips and the tests do not compare a render with itself.
 """
 
 from __future__ import annotations
@@ -13,6 +10,7 @@ from dataclasses import dataclass
 import cv2
 import mujoco
 import numpy as np
+from scipy.ndimage import uniform_filter1d
 
 from sim.body import SEGMENT_NAMES
 from sim.errors import SwimbenchError
@@ -20,6 +18,8 @@ from sim.stroke import Stroke
 from workbench.document import Document
 from workbench.scene import Camera, SceneRenderer
 from workbench.session import Session
+
+from .align import resample
 
 RECORD_EVERY = 4  # 125 Hz on the 2 ms step: a replayed pose is never more than 4 ms off
 SIDE_VIEW = dict(azimuth=90.0, elevation=-15.0, distance=3.2)  # from the swimmer's right, just above the water
@@ -39,26 +39,14 @@ class View:
     def camera(self, lookat: np.ndarray) -> Camera:
         return Camera(self.azimuth, self.elevation, self.distance, np.asarray(lookat, float), follow=False)
 
-    def basis(self, lookat: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Eye, forward, right and up, as MuJoCo's free camera places them."""
-        a, e = np.radians(self.azimuth), np.radians(self.elevation)
-        forward = np.array([np.cos(e) * np.cos(a), np.cos(e) * np.sin(a), np.sin(e)])
-        right = np.cross(forward, [0.0, 0.0, 1.0])
-        right /= np.linalg.norm(right)
-        return lookat - self.distance * forward, forward, right, np.cross(right, forward)
-
     def project(self, points: np.ndarray, lookat: np.ndarray) -> np.ndarray:
-        """World points (N, 3) seen from a camera looking at `lookat` (N, 3): pixels (N, 2), y down."""
-        points, lookat = np.atleast_2d(points), np.atleast_2d(lookat)
-        out = np.empty((len(points), 2))
+        """World points (N, 3) seen from a camera looking at `lookat` (N, 3) or (3,): pixels (N, 2), y down."""
+        eye, forward, right, up = self.camera(lookat).basis()
+        d = np.atleast_2d(points) - eye
+        depth = d @ forward
         half_h = np.tan(np.radians(self.fovy_deg) / 2)
         half_w = half_h * self.width / self.height
-        for i, (p, look) in enumerate(zip(points, np.broadcast_to(lookat, points.shape))):
-            eye, forward, right, up = self.basis(look)
-            d = p - eye
-            depth = d @ forward
-            out[i] = ((d @ right / depth / half_w + 1) * self.width / 2, (1 - d @ up / depth / half_h) * self.height / 2)
-        return out
+        return np.stack([(d @ right / depth / half_w + 1) * self.width / 2, (1 - d @ up / depth / half_h) * self.height / 2], axis=1)
 
 
 class Replay:
@@ -74,6 +62,8 @@ class Replay:
             raise SwimbenchError(f"the simulation of '{stroke.name}' {self.sim.divergence.message()}")
         self.record = self.sim.record()
         self.period_s = stroke.period_s
+        window = max(1, int(round(self.period_s / (self.record.time[1] - self.record.time[0]))))
+        self._camera_path = uniform_filter1d(self.record.segment_pos[:, 0], window, axis=0, mode="nearest")  # the pelvis over a stroke
         self._renderer: SceneRenderer | None = None
 
     @property
@@ -88,16 +78,11 @@ class Replay:
         """A segment's box centre (world, m) at the given times."""
         if segment not in SEGMENT_NAMES:
             raise SwimbenchError(f"unknown body point '{segment}'; expected one of {', '.join(SEGMENT_NAMES)}")
-        pos = self.record.segment_pos[:, SEGMENT_NAMES.index(segment)]
-        return np.stack([np.interp(times, self.record.time, pos[:, k]) for k in range(3)], axis=1)
+        return resample(times, self.record.time, self.record.segment_pos[:, SEGMENT_NAMES.index(segment)])
 
     def lookat(self, times: np.ndarray) -> np.ndarray:
         """Where the panning camera looks: the pelvis averaged over a stroke, at mid-depth."""
-        pelvis = self.record.segment_pos[:, 0]
-        window = max(1, int(round(self.period_s / (self.record.time[1] - self.record.time[0]))))
-        kernel = np.ones(window) / window
-        smooth = [np.convolve(np.pad(pelvis[:, k], window, mode="edge"), kernel, mode="same")[window:-window] for k in range(3)]
-        return np.stack([np.interp(times, self.record.time, s) for s in smooth], axis=1)
+        return resample(times, self.record.time, self._camera_path)
 
     def projected(self, segment: str, times: np.ndarray, view: View) -> np.ndarray:
         """A segment's path in the pixels of `view` (N, 2)."""
@@ -129,23 +114,6 @@ class Replay:
     def close(self) -> None:
         if self._renderer is not None:
             self._renderer.close()
-
-
-def footage_look(frame_rgb: np.ndarray, rng: np.random.Generator, noise: float = 6.0, blur: float = 1.0, shake_px: float = 1.5,
-                 tint=(1.0, 1.0, 1.0), jpeg_quality: int = 70) -> np.ndarray:  # fmt: skip
-    """A clean render made to look filmed: colour cast, camera shake, lens blur, sensor noise, compression. BGR out."""
-    bgr = cv2.cvtColor(frame_rgb, cv2.COLOR_RGB2BGR).astype(np.float32) * np.array(tint[::-1], np.float32)
-    h, w = bgr.shape[:2]
-    if shake_px:
-        dx, dy = rng.normal(0.0, shake_px, 2)
-        turn = cv2.getRotationMatrix2D((w / 2, h / 2), rng.normal(0.0, 0.3), 1.0)
-        turn[:, 2] += (dx, dy)
-        bgr = cv2.warpAffine(bgr, turn, (w, h), borderMode=cv2.BORDER_REFLECT)
-    if blur:
-        bgr = cv2.GaussianBlur(bgr, (0, 0), blur)
-    bgr = np.clip(bgr + rng.normal(0.0, noise, bgr.shape), 0, 255).astype(np.uint8)
-    ok, encoded = cv2.imencode(".jpg", bgr, [cv2.IMWRITE_JPEG_QUALITY, jpeg_quality])
-    return cv2.imdecode(encoded, cv2.IMREAD_COLOR)
 
 
 def side_by_side(sim_bgr: np.ndarray, reference_bgr: np.ndarray, label: str = "", path: np.ndarray | None = None, sim_path: np.ndarray | None = None) -> np.ndarray:

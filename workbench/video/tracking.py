@@ -14,6 +14,7 @@ import numpy as np
 from sim.errors import SwimbenchError
 
 from .clip import Clip
+from .period import parabola_peak
 
 MAX_JUMP_BOXES = 2  # a point moves at most this many box sizes between frames
 MIN_MATCH = 0.4  # normalised correlation below which template matching calls the point lost
@@ -52,9 +53,8 @@ class _Follower:
         self.point = np.asarray(point, float)
         half = box_px // 2
         self.half = half
-        padded = cv2.copyMakeBorder(frame, half, half, half, half, cv2.BORDER_REPLICATE)
         x, y = (int(round(v)) for v in self.point)
-        self.template = padded[y : y + 2 * half + 1, x : x + 2 * half + 1]
+        self.template = cv2.getRectSubPix(frame, (2 * half + 1, 2 * half + 1), (x, y))  # edges replicated past the frame's
         self.tracker = None
         if method == "csrt":
             self.tracker = _csrt_factory()()
@@ -85,19 +85,17 @@ class _Follower:
         reach = MAX_JUMP_BOXES * 2 * h
         x = int(np.clip(round(self.point[0]), 0, frame.shape[1] - 1))
         y = int(np.clip(round(self.point[1]), 0, frame.shape[0] - 1))
-        padded = cv2.copyMakeBorder(frame, reach + h, reach + h, reach + h, reach + h, cv2.BORDER_REPLICATE)
-        window = padded[y : y + 2 * (reach + h) + 1, x : x + 2 * (reach + h) + 1]
+        size = 2 * (reach + h) + 1
+        window = cv2.getRectSubPix(frame, (size, size), (x, y))
         scores = cv2.matchTemplate(window, self.template, cv2.TM_CCOEFF_NORMED)
         _, best, _, (bx, by) = cv2.minMaxLoc(scores)
         if best < MIN_MATCH:
             return None
-        dx, dy = bx, by
+        dx, dy = float(bx), float(by)
         if 0 < bx < scores.shape[1] - 1:  # sub-pixel by a parabola through the peak
-            a, b, c = scores[by, bx - 1], scores[by, bx], scores[by, bx + 1]
-            dx += 0.5 * (a - c) / min(a - 2 * b + c, -1e-9)
+            dx += parabola_peak(*scores[by, bx - 1 : bx + 2])[0]
         if 0 < by < scores.shape[0] - 1:
-            a, b, c = scores[by - 1, bx], scores[by, bx], scores[by + 1, bx]
-            dy += 0.5 * (a - c) / min(a - 2 * b + c, -1e-9)
+            dy += parabola_peak(*scores[by - 1 : by + 2, bx])[0]
         point = np.array([x - reach + dx, y - reach + dy], dtype=float)
         return point if 0 <= point[0] < frame.shape[1] and 0 <= point[1] < frame.shape[0] else None
 
@@ -135,15 +133,17 @@ def track_point(clip: Clip, point, start_s: float = 0.0, method: str | None = No
         raise SwimbenchError(f"tracker '{method}' is not available here; use one of {', '.join(available_methods())}")
     start = clip.index_at(start_s)
     track = Track(clip.times(), np.full((clip.count, 2), np.nan), {start: _check_point(clip, start, point)}, method)
-    done = [0]
+    done = 0
 
     def tick():
-        done[0] += 1
+        nonlocal done
+        done += 1
         if progress is not None:
-            progress(done[0], clip.count - 1)
+            progress(done, clip.count - 1)
 
-    _run(clip, track, start, clip.count, _box_px(clip, box_px), tick)
-    _run(clip, track, start, -1, _box_px(clip, box_px), tick)
+    box_px = _box_px(clip, box_px)
+    _run(clip, track, start, clip.count, box_px, tick)
+    _run(clip, track, start, -1, box_px, tick)
     return track
 
 
