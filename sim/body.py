@@ -251,9 +251,13 @@ JOINTS: tuple[Joint, ...] = tuple(_build_joints())
 DOFS: tuple[Dof, ...] = tuple(d for j in JOINTS for d in j.dofs)
 DOF_NAMES: tuple[str, ...] = tuple(d.name for d in DOFS)
 SEGMENT_NAMES: tuple[str, ...] = tuple(s.name for s in SEGMENTS)
+JOINT_OF_SEGMENT: dict[str, Joint] = {j.segment: j for j in JOINTS}
 HEAD = "head"
 PELVIS = "pelvis"
 CHEST = "chest"
+# The RGBA colours the swimmer is drawn in (the model's boxes, exported meshes), and the one each segment wears.
+COLOURS: dict[str, tuple[float, float, float, float]] = {"skin": (0.93, 0.72, 0.58, 1.0), "swimsuit": (0.15, 0.15, 0.2, 1.0)}
+COLOUR_OF_SEGMENT: dict[str, str] = {s.name: "swimsuit" if s.name == PELVIS else "skin" for s in SEGMENTS}
 
 
 def body_volume_l(torso_boost_l: float = 0.0) -> float:
@@ -277,11 +281,10 @@ def build_spec(timestep: float = 0.002) -> mujoco.MjSpec:
     spec.visual.headlight.diffuse = [0.6, 0.6, 0.6]
     spec.worldbody.add_light(pos=[0, 0, 6], dir=[0, 0, -1], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL, diffuse=[0.5, 0.5, 0.5], castshadow=False)
     bodies = {None: spec.worldbody}
-    joint_of = {j.segment: j for j in JOINTS}
     for seg in SEGMENTS:
         body = bodies[seg.parent].add_body(name=seg.name, pos=list(seg.joint_pos))
         bodies[seg.name] = body
-        joint = joint_of[seg.name]
+        joint = JOINT_OF_SEGMENT[seg.name]
         if joint.kind == "free":
             body.add_freejoint(name="root")
         elif joint.kind == "ball":
@@ -297,14 +300,13 @@ def build_spec(timestep: float = 0.002) -> mujoco.MjSpec:
                     limited=mujoco.mjtLimited.mjLIMITED_TRUE,
                     range=[dof.lower_deg, dof.upper_deg],  # MjSpec angles are degrees
                 )
-        rgba = [0.15, 0.15, 0.2, 1] if seg.name == "pelvis" else [0.93, 0.72, 0.58, 1]  # swimsuit, skin
         body.add_geom(
             name=seg.name,
             type=mujoco.mjtGeom.mjGEOM_BOX,
             size=list(seg.half_size),
             pos=list(seg.box_center),
             mass=seg.mass,
-            rgba=rgba,
+            rgba=list(COLOURS[COLOUR_OF_SEGMENT[seg.name]]),
         )
     return spec
 

@@ -5,19 +5,21 @@ one table of tracks, ``(1 + 6, ndof, max_keys)``: row 0 is the basic stroke,
 rows 1..6 the perturbations in ``sim.stroke.PERTURBATIONS`` order.  The desired pose is
 ``basic(phase) + sum_i w_i * perturbation_i(phase)``, clamped to the joint
 limits.  The kernel evaluates keys exactly as ``sim.stroke.Track.evaluate``
-does (tests hold them to 1e-12).
+does (tests hold them to 1e-12).  ``dof_angles`` reads a pose back as DOF
+angles, the exact inverse of how the controller builds a ball joint's target.
 """
 
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 
-import mujoco
 import numba
 import numpy as np
+from scipy.spatial.transform import Rotation
 
-from .body import DOFS, JOINTS
+from .body import DOFS, JOINTS, Joint
 
 INTERP_CODES = {"step": 0, "linear": 1, "smooth": 2}
 STEP, LINEAR, SMOOTH = 0, 1, 2
@@ -256,27 +258,82 @@ def pd_torques(qpos, q_des, kind, qpos_adr, dof_adr, first_dof, kp, max_torque, 
         qfrc[v + 2] = scale * ez
 
 
+AXIS_LETTER = "XYZ"
+
+
+def signed_axes(joint: Joint) -> tuple[list[int], list[float]]:
+    """The frame axis index and sign of each of the joint's DOFs (every DOF axis is a signed frame axis)."""
+    index, sign = [], []
+    for dof in joint.dofs:
+        i = int(np.argmax(np.abs(dof.axis)))
+        if abs(abs(dof.axis[i]) - 1.0) > 1e-12:
+            raise ValueError(f"{dof.name}: axis {dof.axis} is not a frame axis")
+        index.append(i)
+        sign.append(float(np.sign(dof.axis[i])))
+    return index, sign
+
+
+def rotations_wxyz(quats: np.ndarray) -> Rotation:
+    """MuJoCo quaternions (..., 4), w x y z, as scipy Rotations (which take x y z w)."""
+    return Rotation.from_quat(np.asarray(quats, dtype=float)[..., [1, 2, 3, 0]])
+
+
+def _wrap(angles: np.ndarray) -> np.ndarray:
+    """Angles shifted by whole turns into [-pi, pi)."""
+    return (angles + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def joint_angles(rotations: Rotation, joint: Joint) -> np.ndarray:
+    """(N, n) DOF angles in radians of N rotations of `joint`, continuous along N.
+
+    The inverse of ball_target for any joint: R = R(a0, q0) R(a1, q1) R(a2, q2)
+    (intrinsic) read back is a Tait-Bryan decomposition.  It has two solutions
+    (a whole family at 90 degrees of the middle DOF), so each rotation takes
+    the one inside the joint's limits, or least outside them (when both are
+    equally good, the one nearer the previous rotation's): continuity alone
+    can slip onto the other solution when a pose passes near 90 degrees.
+    Whole turns follow the previous rotation, the first's the limits' middle.
+    """
+    index, sign = signed_axes(joint)
+    n = len(index)
+    full = index + [i for i in range(3) if i not in index]  # three distinct axes, the joint's own first
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)  # gimbal lock: scipy still returns one valid solution
+        phi = rotations.as_euler("".join(AXIS_LETTER[i] for i in full[:3]))
+    if not len(phi):
+        return np.zeros((0, n))
+    sign3 = np.array(sign + [1.0] * (3 - n))
+    candidates = np.stack([phi, phi * [1.0, -1.0, 1.0] + math.pi], axis=1) * sign3  # (N, 2, 3), up to whole turns
+    lower = np.radians([d.lower_deg for d in joint.dofs] + [-180.0] * (3 - n))
+    upper = np.radians([d.upper_deg for d in joint.dofs] + [180.0] * (3 - n))
+    middle = 0.5 * (lower + upper)
+    centred = middle + _wrap(candidates - middle)
+    outside = np.sum(np.maximum(lower - centred, 0) + np.maximum(centred - upper, 0), axis=2) + 1e-3 * np.abs(centred[..., n:]).sum(axis=2)
+    better = np.where(np.abs(outside[:, 0] - outside[:, 1]) > 1e-9, np.argmin(outside, axis=1), -1)  # -1: a tie
+    step = _wrap(candidates[1:, None] - candidates[:-1, :, None])  # (N - 1, from, to, 3)
+    nearest = np.argmin(np.sum(step**2, axis=3), axis=2)  # (N - 1, from)
+    choice = [max(int(better[0]), 0)]
+    for k in range(1, len(phi)):
+        choice.append(int(better[k]) if better[k] >= 0 else int(nearest[k - 1, choice[-1]]))
+    steps = step[np.arange(len(nearest)), choice[:-1], choice[1:]]
+    out = centred[0, choice[0]] + np.vstack([np.zeros(3), np.cumsum(steps, axis=0)])
+    return out[:, :n]
+
+
 def dof_angles(model, qpos: np.ndarray) -> np.ndarray:
     """Each DOF's angle (radians) in qpos rows (N, nq) -> (N, D).
 
-    Hinges are read directly.  A ball joint's three DOFs are read as its
-    rotation vector's components along their axes: exact for one DOF at a
-    time, an approximation when the three combine.
+    Hinges are read directly; a ball joint's quaternion is decomposed into its
+    DOFs' angles (joint_angles), continuous along the rows.
     """
     qpos = np.atleast_2d(qpos)
     out = np.zeros((len(qpos), len(DOFS)))
     for joint in JOINTS:
-        if joint.kind == "free":
-            continue
         if joint.kind == "hinge":
             for dof in joint.dofs:
                 out[:, DOF_INDEX[dof.name]] = qpos[:, model.joint(dof.name).qposadr[0]]
-            continue
-        adr = model.joint(joint.name).qposadr[0]
-        axes = np.array([d.axis for d in joint.dofs])
-        first = DOF_INDEX[joint.dofs[0].name]
-        v = np.zeros(3)
-        for i, q in enumerate(qpos[:, adr : adr + 4]):
-            mujoco.mju_quat2Vel(v, q, 1.0)
-            out[i, first : first + 3] = axes @ v
+        elif joint.kind == "ball":
+            adr = model.joint(joint.name).qposadr[0]
+            first = DOF_INDEX[joint.dofs[0].name]
+            out[:, first : first + 3] = joint_angles(rotations_wxyz(qpos[:, adr : adr + 4]), joint)
     return out

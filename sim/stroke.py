@@ -18,8 +18,6 @@ import difflib
 import json
 import math
 import os
-import secrets
-import stat
 from bisect import bisect_right
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -28,6 +26,7 @@ from typing import Any
 
 from sim.body import DOF_NAMES
 from sim.errors import StrokeFileError
+from sim.files import atomic_write
 
 FORMAT = "swimbench.stroke"
 CURRENT_VERSION = 1
@@ -617,17 +616,6 @@ def _format_json(value: Any, indent: str = "") -> str:
     return f"{open_}\n{body}\n{indent}{close}"
 
 
-def _fsync_folder(folder: Path) -> None:
-    """Make the rename itself durable; only POSIX can open a folder."""
-    if os.name != "posix":
-        return
-    fd = os.open(folder, os.O_RDONLY)
-    try:
-        os.fsync(fd)
-    finally:
-        os.close(fd)
-
-
 def save_stroke(stroke: Stroke, path: str | os.PathLike) -> None:
     """Validate, then write atomically: a temporary file in the same folder, fsync, rename.
 
@@ -638,23 +626,12 @@ def save_stroke(stroke: Stroke, path: str | os.PathLike) -> None:
     document = stroke_to_dict(stroke)
     stroke_from_dict(document, source=str(path))
     text = _format_json(document) + "\n"
-    tmp = path.with_name(f".{path.name}.{secrets.token_hex(4)}.tmp")
     try:
-        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
-        with open(fd, "w", encoding="utf-8", newline="\n") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-        if path.exists():
-            os.chmod(tmp, stat.S_IMODE(path.stat().st_mode))  # keep the old file's permissions
-        os.replace(tmp, path)
-        _fsync_folder(path.parent)
-    except BaseException as e:
-        tmp.unlink(missing_ok=True)
-        if isinstance(e, OSError):
-            raise StrokeFileError(str(path), None, f"cannot save: {e.strerror or e}",
-                                  "check that the folder exists and is writable") from e
-        raise
+        with atomic_write(path) as tmp:
+            tmp.write_text(text, encoding="utf-8", newline="\n")
+    except OSError as e:
+        raise StrokeFileError(str(path), None, f"cannot save: {e.strerror or e}",
+                              "check that the folder exists and is writable") from e
 
 
 # ---------------------------------------------------------------- names

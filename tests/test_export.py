@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from node_tools import node_dir
-from sim.body import DOF_NAMES, JOINTS, SEGMENTS
+from sim.body import DOF_NAMES, JOINT_OF_SEGMENT, SEGMENTS
 from sim.stroke import load_stroke, resolve_stroke
 from sim.errors import Cancelled
 from workbench.export import FORMATS, export_stroke
@@ -60,10 +60,9 @@ def test_bvh_read_back_by_a_third_party_parser(tmp_path, crawl):
     assert clip.frame_time == pytest.approx(1.0 / motion.fps, rel=1e-6)
     assert set(clip.get_joints_names()) == {s.name for s in SEGMENTS}
     assert clip.joint_offset("forearm_l") == pytest.approx([-0.291246, 0.0, 0.0], abs=1e-6)
-    joint_of = {j.segment: j for j in JOINTS}
     written = np.degrees(motion.angles)
     for seg in SEGMENTS[1:]:
-        joint = joint_of[seg.name]
+        joint = JOINT_OF_SEGMENT[seg.name]
         channels = clip.joint_channels(seg.name)
         assert len(channels) == len(joint.dofs)
         for frame in (0, len(motion.time) // 3, len(motion.time) - 1):
@@ -80,14 +79,17 @@ def test_mjcf_loads_in_stock_mujoco_and_replays_the_poses(tmp_path, crawl):
     model = mujoco.MjModel.from_xml_path(str(path))
     data = mujoco.MjData(model)
     assert model.nkey == len(motion.time)
-    want, _ = motion.segment_poses()
+    ours = mujoco.MjData(motion.model)  # the poses the export was made from
     ids = [model.body(s.name).id for s in SEGMENTS]
+    our_ids = [motion.model.body(s.name).id for s in SEGMENTS]
     for k in range(model.nkey):
         mujoco.mj_resetDataKeyframe(model, data, k)
         mujoco.mj_kinematics(model, data)
+        ours.qpos[:] = motion.qpos[k]
+        mujoco.mj_kinematics(motion.model, ours)
         assert data.time == pytest.approx(motion.time[k])
-        np.testing.assert_allclose(data.xpos[ids], want[k], atol=1e-5)  # MJCF writes 6 significant digits
-    assert np.linalg.norm(want[-1, 0] - want[0, 0]) > 0.01  # the simulated swimmer moved
+        np.testing.assert_allclose(data.xpos[ids], ours.xpos[our_ids], atol=1e-5)  # MJCF writes 6 significant digits
+    assert np.linalg.norm(motion.qpos[-1, 0:3] - motion.qpos[0, 0:3]) > 0.01  # the simulated swimmer's pelvis moved
 
 
 def test_csv_has_time_and_every_dof(tmp_path, crawl):

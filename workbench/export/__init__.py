@@ -10,6 +10,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from sim.errors import SwimbenchError
+from sim.files import atomic_write
 from sim.stroke import Stroke
 
 from .bvh import write_bvh
@@ -18,14 +19,15 @@ from .gltf import write_glb, write_gltf
 from .mjcf import write_mjcf
 from .motion import Motion, bake
 
-FORMATS: dict[str, Callable[[Motion, Path], None]] = {
-    "gltf": write_gltf,
-    "glb": write_glb,
-    "bvh": write_bvh,
-    "mjcf": write_mjcf,
-    "csv": write_csv,
+_WRITERS: dict[str, tuple[Callable[[Motion, Path], None], str]] = {  # format: its writer, its file suffix
+    "gltf": (write_gltf, ".gltf"),
+    "glb": (write_glb, ".glb"),
+    "bvh": (write_bvh, ".bvh"),
+    "mjcf": (write_mjcf, ".xml"),
+    "csv": (write_csv, ".csv"),
 }
-SUFFIXES = {"gltf": ".gltf", "glb": ".glb", "bvh": ".bvh", "mjcf": ".xml", "csv": ".csv"}
+FORMATS = {fmt: write for fmt, (write, _) in _WRITERS.items()}
+SUFFIXES = {fmt: suffix for fmt, (_, suffix) in _WRITERS.items()}
 BAKE_SHARE = 0.9  # of the progress bar; writing the file is the rest
 
 __all__ = ["FORMATS", "SUFFIXES", "Motion", "bake", "export_stroke"]
@@ -50,14 +52,11 @@ def export_stroke(
         raise SwimbenchError(f"{out}: the folder {out.parent} does not exist; create it or write elsewhere")
     report = (lambda f: progress(BAKE_SHARE * f)) if progress is not None else None
     motion = bake(stroke, progress=report, cancelled=cancelled, **bake_options)
-    tmp = out.with_name(f".{out.name}.part")
     try:
-        FORMATS[fmt](motion, tmp)
-        tmp.replace(out)
+        with atomic_write(out) as tmp:
+            FORMATS[fmt](motion, tmp)
     except OSError as e:
         raise SwimbenchError(f"{out}: cannot write: {e.strerror or e}") from None
-    finally:
-        tmp.unlink(missing_ok=True)
     if progress is not None:
         progress(1.0)
     return motion

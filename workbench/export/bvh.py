@@ -17,19 +17,33 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from sim.body import JOINTS, SEGMENTS
+from sim.body import JOINT_OF_SEGMENT, SEGMENTS, Segment
+from sim.control import AXIS_LETTER, DOF_INDEX, rotations_wxyz, signed_axes
 
-from .euler import AXIS_LETTER, signed_axes
 from .motion import Z_UP_TO_Y_UP, Motion
 
 ROOT_CHANNELS = ("Xposition", "Yposition", "Zposition", "Zrotation", "Xrotation", "Yrotation")
-JOINT_OF_SEGMENT = {j.segment: j for j in JOINTS}
+
+
+def _depth_first() -> list[tuple[Segment, int]]:
+    out: list[tuple[Segment, int]] = []
+
+    def visit(seg: Segment, depth: int) -> None:
+        out.append((seg, depth))
+        for child in SEGMENTS:
+            if child.parent == seg.name:
+                visit(child, depth + 1)
+
+    visit(SEGMENTS[0], 0)
+    return out
+
+
+SEGMENT_ORDER = _depth_first()  # (segment, depth) as the hierarchy, and so each frame's channels, lists them
 
 
 def joint_channels(segment: str) -> tuple[list[str], list[float]]:
     """The BVH rotation channels of a segment's joint and the sign that turns each DOF angle into its value."""
-    joint = JOINT_OF_SEGMENT[segment]
-    index, sign = signed_axes(joint)
+    index, sign = signed_axes(JOINT_OF_SEGMENT[segment])
     return [f"{AXIS_LETTER[i]}rotation" for i in index], sign
 
 
@@ -39,42 +53,32 @@ def _fmt(values) -> str:
 
 def hierarchy_text() -> str:
     """The HIERARCHY section."""
-    children: dict[str | None, list] = {}
-    for seg in SEGMENTS:
-        children.setdefault(seg.parent, []).append(seg)
     lines: list[str] = []
-
-    def write(seg, depth: int) -> None:
+    for k, (seg, depth) in enumerate(SEGMENT_ORDER):
         pad = "  " * depth
-        lines.append(f"{pad}{'ROOT' if seg.parent is None else 'JOINT'} {seg.name}")
-        lines.append(f"{pad}{{")
-        lines.append(f"{pad}  OFFSET {_fmt(seg.joint_pos if seg.parent else (0, 0, 0))}")
         channels = list(ROOT_CHANNELS) if seg.parent is None else joint_channels(seg.name)[0]
-        lines.append(f"{pad}  CHANNELS {len(channels)} {' '.join(channels)}")
-        for child in children.get(seg.name, []):
-            write(child, depth + 1)
-        if seg.name not in children:  # a leaf ends at the far end of its box
-            lines.extend([f"{pad}  End Site", f"{pad}  {{", f"{pad}    OFFSET {_fmt(2 * np.asarray(seg.box_center))}", f"{pad}  }}"])
-        lines.append(f"{pad}}}")
-
-    write(SEGMENTS[0], 0)
+        lines += [
+            f"{pad}{'ROOT' if seg.parent is None else 'JOINT'} {seg.name}",
+            f"{pad}{{",
+            f"{pad}  OFFSET {_fmt(seg.joint_pos if seg.parent else (0, 0, 0))}",
+            f"{pad}  CHANNELS {len(channels)} {' '.join(channels)}",
+        ]
+        after = SEGMENT_ORDER[k + 1][1] if k + 1 < len(SEGMENT_ORDER) else 0  # depth of the next segment
+        if after <= depth:  # a leaf ends at the far end of its box; it and the ancestors the next one is not under close
+            lines += [f"{pad}  End Site", f"{pad}  {{", f"{pad}    OFFSET {_fmt(2 * np.asarray(seg.box_center))}", f"{pad}  }}"]
+            lines += ["  " * d + "}" for d in range(depth, after - 1, -1)]
     return "HIERARCHY\n" + "\n".join(lines) + "\n"
 
 
 def frame_rows(motion: Motion) -> np.ndarray:
     """The MOTION values, (frames, channels), in the hierarchy's channel order."""
-    dof_first = {}
-    first = 0
-    for joint in JOINTS:
-        dof_first[joint.segment] = first
-        first += len(joint.dofs)
     root_pos = motion.qpos[:, 0:3] @ Z_UP_TO_Y_UP.T
-    root_rot = Rotation.from_matrix(Z_UP_TO_Y_UP) * Rotation.from_quat(motion.qpos[:, [4, 5, 6, 3]])
+    root_rot = Rotation.from_matrix(Z_UP_TO_Y_UP) * rotations_wxyz(motion.qpos[:, 3:7])
     zxy = np.degrees(np.unwrap(root_rot.as_euler("ZXY"), axis=0))
     columns = [root_pos, zxy]
-    for name in segment_order()[1:]:
-        _, sign = joint_channels(name)
-        start = dof_first[name]
+    for seg, _ in SEGMENT_ORDER[1:]:
+        _, sign = joint_channels(seg.name)
+        start = DOF_INDEX[JOINT_OF_SEGMENT[seg.name].dofs[0].name]
         columns.append(np.degrees(motion.angles[:, start : start + len(sign)]) * np.array(sign))
     return np.hstack(columns)
 
@@ -86,18 +90,3 @@ def write_bvh(motion: Motion, path: str | Path) -> None:
         f.write(f"MOTION\nFrames: {len(rows)}\nFrame Time: {1.0 / motion.fps:.9f}\n")
         for row in rows:
             f.write(_fmt(row) + "\n")
-
-
-def segment_order() -> list[str]:
-    """Segments in the order the hierarchy (and so each frame's channels) lists them."""
-    out: list[str] = []
-
-    def visit(name: str) -> None:
-        out.append(name)
-        for seg in SEGMENTS:
-            if seg.parent == name:
-                visit(seg.name)
-
-    visit(SEGMENTS[0].name)
-    return out
-

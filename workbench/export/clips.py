@@ -1,9 +1,7 @@
 """Reading animation clips: BVH files and glTF animations, as joint rotations over time.
 
 Each joint's rotation is relative to the clip's rest pose (BVH: all channels
-0; glTF: the node's own rotation).  BVH rotation channels are also kept as
-written, so an importer can take Euler angles that line up with the
-swimmer's DOFs as they are instead of decomposing them again.
+0; glTF: the node's own rotation).
 """
 
 from __future__ import annotations
@@ -19,12 +17,12 @@ from scipy.spatial.transform import Rotation, Slerp
 
 from sim.errors import SwimbenchError
 
+RESAMPLE_FPS = 30.0  # for a glTF whose rotation channels are sampled at different times
+
 
 @dataclass
 class JointMotion:
     rotations: Rotation  # (frames,) relative to the rest pose
-    channels: tuple[str, ...] = ()  # BVH rotation channels, e.g. ("Yrotation", "Zrotation", "Xrotation")
-    degrees: np.ndarray | None = None  # (frames, len(channels)) as written
 
 
 @dataclass
@@ -59,15 +57,12 @@ def read_bvh(text: str, source: str) -> Clip:
         raise ValueError("it does not start with HIERARCHY")
     i = 1
     joints: list[tuple[str, list[str]]] = []  # name, channels, in file order
-    stack: list[str | None] = []
     while tokens[i] != "MOTION":
         word = tokens[i]
         if word in ("ROOT", "JOINT"):
-            stack.append(tokens[i + 1])
             joints.append((tokens[i + 1], []))
             i += 2
         elif word == "End":
-            stack.append(None)
             i += 2
         elif word == "CHANNELS":
             n = int(tokens[i + 1])
@@ -75,10 +70,7 @@ def read_bvh(text: str, source: str) -> Clip:
             i += 2 + n
         elif word == "OFFSET":
             i += 4
-        elif word == "}":
-            stack.pop()
-            i += 1
-        elif word == "{":
+        elif word in ("{", "}"):
             i += 1
         else:
             raise ValueError(f"unexpected {word!r} in HIERARCHY")
@@ -97,7 +89,7 @@ def read_bvh(text: str, source: str) -> Clip:
         if rot:
             cols = values[:, [column + k for k, _ in rot]]
             seq = "".join(c[0].upper() for _, c in rot)
-            out[name] = JointMotion(Rotation.from_euler(seq, cols, degrees=True), tuple(c for _, c in rot), cols)
+            out[name] = JointMotion(Rotation.from_euler(seq, cols, degrees=True))
         column += len(channels)
     return Clip(source, np.arange(frames) * frame_time, out)
 
@@ -151,8 +143,8 @@ def _accessor(document: dict, index: int, buffers: list[bytes]) -> np.ndarray:
     return out
 
 
-def read_gltf(data: bytes, path: Path, fps: float = 30.0) -> Clip:
-    """The first animation's rotation channels, resampled on the frames of the first one (or at fps)."""
+def read_gltf(data: bytes, path: Path) -> Clip:
+    """The first animation's rotation channels, resampled on the frames of the first one (or at RESAMPLE_FPS)."""
     document, blob = _glb_chunks(data) if data[:4] == b"glTF" else (json.loads(data.decode("utf-8-sig")), None)
     if not document.get("animations"):
         raise ValueError("it has no animation")
@@ -178,7 +170,7 @@ def read_gltf(data: bytes, path: Path, fps: float = 30.0) -> Clip:
     else:
         lo = min(t[0] for t, _, _ in tracks.values())
         hi = max(t[-1] for t, _, _ in tracks.values())
-        frames = np.linspace(lo, hi, max(2, int(round((hi - lo) * fps)) + 1))
+        frames = np.linspace(lo, hi, max(2, int(round((hi - lo) * RESAMPLE_FPS)) + 1))
     joints = {}
     for name, (times, values, node) in tracks.items():
         rest = Rotation.from_quat(nodes[node].get("rotation", [0.0, 0.0, 0.0, 1.0]))

@@ -19,14 +19,12 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from sim.body import SEGMENTS
+from sim.body import COLOUR_OF_SEGMENT, COLOURS, SEGMENTS
 
 from .motion import Z_UP_TO_Y_UP, Motion
 
 ARRAY_BUFFER, ELEMENT_ARRAY_BUFFER = 34962, 34963
 FLOAT, UNSIGNED_SHORT = 5126, 5123
-SKIN = [0.93, 0.72, 0.58, 1.0]
-SWIMSUIT = [0.15, 0.15, 0.2, 1.0]
 
 # Each face of a box: its normal axis and sign, then two in-face axes (counter-clockwise seen from outside).
 _FACES = [(0, 1, 1, 2), (0, -1, 2, 1), (1, 1, 2, 0), (1, -1, 0, 2), (2, 1, 0, 1), (2, -1, 1, 0)]
@@ -82,17 +80,18 @@ class _Builder:
         return len(self.accessors) - 1
 
 
-def _xyzw(q_wxyz: np.ndarray) -> np.ndarray:
-    q = q_wxyz[..., [1, 2, 3, 0]]
-    return q / np.linalg.norm(q, axis=-1, keepdims=True)
+def _short_way(quats: np.ndarray) -> np.ndarray:
+    """The same rotations (N, 4), each quaternion on its predecessor's side, so that interpolating players take the short way."""
+    sign = np.cumprod(np.where(np.sum(quats[1:] * quats[:-1], axis=1) < 0.0, -1.0, 1.0))
+    return np.vstack([quats[:1], quats[1:] * sign[:, None]])
 
 
 def gltf_document(motion: Motion) -> tuple[dict, bytes]:
     """The glTF JSON (without its buffer's uri) and the binary buffer."""
     b = _Builder()
     materials = [
-        {"name": "skin", "pbrMetallicRoughness": {"baseColorFactor": SKIN, "metallicFactor": 0.0, "roughnessFactor": 0.8}},
-        {"name": "swimsuit", "pbrMetallicRoughness": {"baseColorFactor": SWIMSUIT, "metallicFactor": 0.0, "roughnessFactor": 0.8}},
+        {"name": name, "pbrMetallicRoughness": {"baseColorFactor": list(rgba), "metallicFactor": 0.0, "roughnessFactor": 0.8}}
+        for name, rgba in COLOURS.items()
     ]
     index = {s.name: i + 1 for i, s in enumerate(SEGMENTS)}  # node 0 is the y-up root
     root_q = Rotation.from_matrix(Z_UP_TO_Y_UP).as_quat()  # x y z w
@@ -103,7 +102,7 @@ def gltf_document(motion: Motion) -> tuple[dict, bytes]:
         meshes.append({"name": seg.name, "primitives": [{
             "attributes": {"POSITION": b.add(pos, "VEC3", ARRAY_BUFFER, bounds=True), "NORMAL": b.add(nrm, "VEC3", ARRAY_BUFFER)},
             "indices": b.add(idx, "SCALAR", ELEMENT_ARRAY_BUFFER),
-            "material": 1 if seg.name == "pelvis" else 0,
+            "material": list(COLOURS).index(COLOUR_OF_SEGMENT[seg.name]),
         }]})  # fmt: skip
         node = {"name": seg.name, "mesh": i, "translation": [float(x) for x in seg.joint_pos]}
         nodes.append(node)
@@ -123,7 +122,7 @@ def gltf_document(motion: Motion) -> tuple[dict, bytes]:
     nodes[index["pelvis"]]["translation"] = [float(x) for x in root[0]]
     animate(index["pelvis"], "translation", root, "VEC3")
     for i, seg in enumerate(SEGMENTS):
-        animate(index[seg.name], "rotation", _xyzw(local[:, i]), "VEC4")
+        animate(index[seg.name], "rotation", _short_way(local[i].as_quat()), "VEC4")
 
     document = {
         "asset": {"version": "2.0", "generator": "swimbench export"},

@@ -3,8 +3,7 @@
 A mapping file names, for each clip joint, the swimmer joint it drives (see
 mappings/default.mapping.json, which covers swimbench's own exports and the
 common Blender, Mixamo and mocap names).  Each mapped joint's rotation becomes
-its DOF angles (BVH Euler channels that already line up with the DOF axes are
-taken as written; anything else is decomposed, see euler.py).  One period of
+its DOF angles (decomposed, see sim.control.joint_angles).  One period of
 the clip becomes one cycle: the pose's drift between its start and the end of
 the period is spread linearly over the cycle so that the tracks close, and
 keys are picked every Nth frame or at each curve's extremes.
@@ -20,12 +19,12 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from sim.body import JOINTS, Joint
+from sim.body import JOINTS
+from sim.control import AXIS_LETTER, joint_angles
 from sim.errors import SwimbenchError
 from sim.stroke import PERIOD_MAX_S, PERIOD_MIN_S, Key, Stroke, Track, TrackSet
 
 from .clips import Clip, read_clip
-from .euler import AXIS_LETTER, joint_angles, signed_axes
 
 DEFAULT_MAPPING = Path(__file__).resolve().parent / "mappings" / "default.mapping.json"
 MAPPING_FORMAT = "swimbench.mapping"
@@ -96,12 +95,6 @@ def load_mapping(path: str | Path | None = None) -> dict[str, JointMap | None]:
     return out
 
 
-def _bvh_channels_match(joint: Joint, channels: tuple[str, ...], axes: np.ndarray) -> bool:
-    """True when the clip's Euler channels are the joint's DOF axes in order (so angles need no decomposition)."""
-    index, _ = signed_axes(joint)
-    return np.allclose(axes, np.eye(3)) and channels == tuple(f"{AXIS_LETTER[i]}rotation" for i in index)
-
-
 def dof_curves(clip: Clip, mapping: dict[str, JointMap | None], mapping_name: str) -> dict[str, np.ndarray]:
     """DOF name -> degrees per clip frame, for every DOF of every mapped joint."""
     unmapped = [name for name in clip.joints if name not in mapping]
@@ -118,12 +111,8 @@ def dof_curves(clip: Clip, mapping: dict[str, JointMap | None], mapping_name: st
             raise SwimbenchError(f"{clip.source}: clip joints {seen[m.joint]} and {name} both map to {m.joint} in {mapping_name}; map one to null")
         seen[m.joint] = name
         joint = SWIMMER_JOINTS[m.joint]
-        if motion.degrees is not None and _bvh_channels_match(joint, motion.channels, m.axes):
-            _, sign = signed_axes(joint)
-            angles = motion.degrees * np.array(sign)
-        else:
-            remapped = Rotation.from_matrix(m.axes.T @ motion.rotations.as_matrix() @ m.axes)
-            angles = np.degrees(joint_angles(remapped, joint))
+        remapped = Rotation.from_matrix(m.axes.T @ motion.rotations.as_matrix() @ m.axes)
+        angles = np.degrees(joint_angles(remapped, joint))
         for k, dof in enumerate(joint.dofs):
             curves[dof.name] = angles[:, k] + m.offset_deg.get(dof.name, 0.0)
     if not curves:

@@ -3,7 +3,7 @@
 Baked either from the kinematic stroke (the desired pose of every DOF, the
 pelvis held where the stroke starts) or from a simulation run (what the
 physics made of it).  Every exporter reads the same `Motion`: qpos rows, and
-from them each segment's pose relative to its parent.
+from them each segment's rotation relative to its parent.
 """
 
 from __future__ import annotations
@@ -13,13 +13,13 @@ from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
+from scipy.spatial.transform import Rotation
 
-from sim.body import DOF_NAMES, DOFS, JOINTS, SEGMENTS
+from sim.body import DOF_NAMES, DOFS, JOINT_OF_SEGMENT, SEGMENTS
+from sim.control import dof_angles, rotations_wxyz
 from sim.errors import Cancelled, SwimbenchError
 from sim.simulation import Simulation
 from sim.stroke import PERTURBATIONS, Stroke
-
-from .euler import joint_angles_from_quats
 
 # World z up (ours) to y up (glTF, BVH viewers): x (heading) -> +Z, y (left) -> +X, z (up) -> +Y.
 Z_UP_TO_Y_UP = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]])
@@ -51,37 +51,25 @@ class Motion:
         cycles = self.time[-1] / self.period_s
         return bool(self.kinematic and abs(cycles - round(cycles)) < 1e-9 and round(cycles) >= 1)
 
-    def segment_poses(self) -> tuple[np.ndarray, np.ndarray]:
-        """World position (N, S, 3) and quaternion (N, S, 4, w x y z) of each segment's frame."""
-        data = mujoco.MjData(self.model)
-        ids = [self.model.body(s.name).id for s in SEGMENTS]
-        pos = np.zeros((len(self.time), len(SEGMENTS), 3))
-        quat = np.zeros((len(self.time), len(SEGMENTS), 4))
-        for i, q in enumerate(self.qpos):
-            data.qpos[:] = q
-            mujoco.mj_kinematics(self.model, data)
-            pos[i] = data.xpos[ids]
-            quat[i] = data.xquat[ids]
-        return pos, quat
+    def local_rotations(self) -> list[Rotation]:
+        """Each segment's rotation relative to its parent (the world for the pelvis), N of them a segment, in SEGMENTS order.
 
-    def local_rotations(self) -> np.ndarray:
-        """Each segment's rotation relative to its parent (the world for the pelvis), (N, S, 4) w x y z."""
-        _, quat = self.segment_poses()
-        index = {s.name: i for i, s in enumerate(SEGMENTS)}
-        local = quat.copy()
-        for i, seg in enumerate(SEGMENTS):
-            if seg.parent is None:
-                continue
-            parent = quat[:, index[seg.parent]]
-            for n in range(len(local)):
-                inv = np.zeros(4)
-                mujoco.mju_negQuat(inv, parent[n])
-                mujoco.mju_mulQuat(local[n, i], inv, quat[n, i])
-        # one hemisphere along time, so that interpolating players take the short way
-        for n in range(1, len(local)):
-            flip = np.sum(local[n] * local[n - 1], axis=1) < 0.0
-            local[n, flip] *= -1.0
-        return local
+        Every body frame rests aligned with its parent's (sim.body), so this is
+        its joint's rotation: the free or ball joint's quaternion in qpos, or
+        its hinges' rotations composed in order, as MuJoCo's kinematics does.
+        """
+        out = []
+        for seg in SEGMENTS:
+            joint = JOINT_OF_SEGMENT[seg.name]
+            if joint.kind == "hinge":
+                turn = Rotation.identity(len(self.qpos))
+                for dof in joint.dofs:
+                    turn = turn * Rotation.from_rotvec(self.qpos[:, self.model.joint(dof.name).qposadr[0], None] * np.array(dof.axis))
+                out.append(turn)
+            else:
+                adr = self.model.joint(joint.name).qposadr[0] + (3 if joint.kind == "free" else 0)
+                out.append(rotations_wxyz(self.qpos[:, adr : adr + 4]))
+        return out
 
 
 def frame_times(seconds: float, fps: float) -> np.ndarray:
@@ -142,23 +130,6 @@ def bake(
         if progress is not None:
             progress((i + 1) / len(times))
     if not kinematic:
-        angles = joint_angles_from_qpos(sim.model, qpos)
+        angles = dof_angles(sim.model, qpos)
     return Motion(stroke.name, kinematic, (len(times) - 1) / seconds, stroke.period_s, times, qpos, angles, sim.model)
 
-
-def joint_angles_from_qpos(model: mujoco.MjModel, qpos: np.ndarray) -> np.ndarray:
-    """DOF angles (radians) of qpos rows: hinges as they are, ball joints as their DOFs' Euler angles."""
-    out = np.zeros((len(qpos), len(DOFS)))
-    first = 0
-    for joint in JOINTS:
-        if joint.kind == "free":
-            continue
-        n = len(joint.dofs)
-        if joint.kind == "hinge":
-            for k, dof in enumerate(joint.dofs):
-                out[:, first + k] = qpos[:, model.joint(dof.name).qposadr[0]]
-        else:
-            adr = model.joint(joint.name).qposadr[0]
-            out[:, first : first + n] = joint_angles_from_quats(qpos[:, adr : adr + 4], joint)
-        first += n
-    return out

@@ -12,14 +12,15 @@ after phase 0, one key, no keys, non-cyclic tracks, negative and far-off times.
 from __future__ import annotations
 
 import json
+import os
 import random
 from pathlib import Path
 
 from sim.body import DOF_NAMES
-from sim.stroke import PERTURBATIONS, STROKES_DIR, Key, Stroke, Track, TrackSet, load_stroke, save_stroke, shipped_strokes
+from sim.stroke import PERTURBATIONS, STROKES_DIR, SUFFIX, Key, Stroke, Track, TrackSet, load_stroke, save_stroke, shipped_strokes
 
 VECTORS_DIR = Path(__file__).resolve().parent.parent / "players" / "vectors"
-EDGE_CASES = "edge_cases.stroke.json"
+EDGE_CASES = f"edge_cases{SUFFIX}"
 CASES_PER_STROKE = 40
 
 
@@ -55,17 +56,16 @@ def _times(period: float, rng: random.Random) -> list[float]:
 def player_vectors() -> dict:
     """The vectors document; stroke paths are relative to VECTORS_DIR."""
     rng = random.Random(20040827)
-    strokes = [(STROKES_DIR / f"{name}.stroke.json", load_stroke(STROKES_DIR / f"{name}.stroke.json")) for name in shipped_strokes()]
-    strokes.append((VECTORS_DIR / EDGE_CASES, edge_case_stroke()))
+    paths = [STROKES_DIR / f"{name}{SUFFIX}" for name in shipped_strokes()]
+    strokes = [(path, load_stroke(path)) for path in paths] + [(VECTORS_DIR / EDGE_CASES, edge_case_stroke())]
     groups = []
     for path, stroke in strokes:
         cases = []
         for i, t in enumerate(_times(stroke.period_s, rng)):
-            weights = [0.0] * 6 if i % 4 == 0 else [round(rng.uniform(-1.0, 1.5), 6) for _ in PERTURBATIONS]
+            weights = [0.0] * len(PERTURBATIONS) if i % 4 == 0 else [round(rng.uniform(-1.0, 1.5), 6) for _ in PERTURBATIONS]
             pose = stroke.desired_pose_deg(t, dict(zip(PERTURBATIONS, weights)))
             cases.append({"time_s": t, "weights": weights, "pose_deg": [pose[n] for n in DOF_NAMES]})
-        groups.append({"stroke": Path(*([".."] * 3), path.relative_to(VECTORS_DIR.parent.parent.parent)).as_posix()
-                       if path.parent != VECTORS_DIR else path.name, "cases": cases})  # fmt: skip
+        groups.append({"stroke": Path(os.path.relpath(path, VECTORS_DIR)).as_posix(), "cases": cases})
     return {"format": "swimbench.player_vectors", "version": 1, "tolerance_deg": 1e-9,
             "dofs": list(DOF_NAMES), "perturbations": list(PERTURBATIONS), "groups": groups}  # fmt: skip
 

@@ -1,5 +1,5 @@
 // node --test: the player against the shared vectors written by swimbench's Python reference.
-// SWIMBENCH_VECTORS names vectors.json (default: ../vectors/vectors.json beside this source).
+// SWIMBENCH_VECTORS names vectors.json (default: workbench/players/vectors/vectors.json relative to the current directory, so run it from the repository root).
 import assert from "node:assert/strict";
 import { readFileSync } from "node:fs";
 import { dirname, join } from "node:path";
