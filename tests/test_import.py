@@ -154,3 +154,13 @@ def test_cli_import_writes_a_loadable_stroke(tmp_path, capsys):
     assert stroke.name == "my_breaststroke" and result["tracks"] == len(stroke.basic) == 33
     assert cli.main(["import", str(clip), "--out", str(out), "--tolerance", "2"]) == 0
     assert json.loads(capsys.readouterr().out)["keys"] < result["keys"]  # a looser fit, fewer keys to edit
+
+
+@pytest.mark.parametrize("edit, words", [(lambda t: t.replace("MOTION", "}\nMOTION", 1), "closes no joint"),
+                                          (lambda t: t.replace("}", "", 1), "left open")])
+def test_a_bvh_with_unbalanced_braces_says_so(tmp_path, edit, words):
+    clip = tmp_path / "c.bvh"
+    export_stroke(load_stroke(resolve_stroke("breaststroke")), "bvh", clip, kinematic=True, fps=10)
+    clip.write_text(edit(clip.read_text()))
+    with pytest.raises(SwimbenchError, match=words):
+        import_clip(clip)

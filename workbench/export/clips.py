@@ -57,6 +57,7 @@ def read_bvh(text: str, source: str) -> Clip:
         raise ValueError("it does not start with HIERARCHY")
     i = 1
     joints: list[tuple[str, list[str]]] = []  # name, channels, in file order
+    depth = 0  # open braces
     while tokens[i] != "MOTION":
         word = tokens[i]
         if word in ("ROOT", "JOINT"):
@@ -71,9 +72,14 @@ def read_bvh(text: str, source: str) -> Clip:
         elif word == "OFFSET":
             i += 4
         elif word in ("{", "}"):
+            depth += 1 if word == "{" else -1
+            if depth < 0:
+                raise ValueError("a '}' closes no joint in HIERARCHY")
             i += 1
         else:
             raise ValueError(f"unexpected {word!r} in HIERARCHY")
+    if depth:
+        raise ValueError(f"{depth} joint(s) left open in HIERARCHY")
     if tokens[i + 1] != "Frames:" or tokens[i + 3:i + 5] != ["Frame", "Time:"]:
         raise ValueError("expected 'Frames:' and 'Frame Time:' after MOTION")
     frames, frame_time = int(tokens[i + 2]), float(tokens[i + 5])
